@@ -11,6 +11,12 @@ Storage and sampling are separate: :class:`ReplayBuffer` stores and gathers
 by index, a sampler (:class:`UniformSampler` here; MAER's prioritised sampler
 next) chooses the indices. A :class:`Batch` carries its indices and optional
 importance weights so a prioritised replay can update priorities from TD errors.
+
+The world model of LIM (§3.3) learns from *sequences*: :class:`SequenceSampler`
+draws contiguous windows of one env's slots. A window is usable exactly when
+every slot in it starts a stored transition: the slot after an episode's last
+transition holds its final observation and is not valid, and so is the slot at
+each env's write head, so no valid window crosses an episode end or the head.
 """
 
 from __future__ import annotations
@@ -48,6 +54,26 @@ class Batch:
 
     def __len__(self) -> int:
         return int(self.action.shape[0])
+
+
+@dataclass
+class SequenceBatch:
+    """``L`` consecutive transitions of one episode per row: o_0..o_L and a, r, done of 0..L−1.
+
+    Observations are (B, L + 1, ...), the rest (B, L, ...); only the last
+    transition of a row can be terminal, since windows end at episode ends.
+    """
+
+    obs: Observation
+    action: torch.Tensor
+    reward: torch.Tensor
+    terminated: torch.Tensor
+    env_index: np.ndarray
+    start: np.ndarray
+
+    @property
+    def length(self) -> int:
+        return int(self.action.shape[1])
 
 
 def _obs_spaces(space: gym.Space[Any]) -> dict[str, gym.spaces.Box]:
@@ -153,6 +179,39 @@ class ReplayBuffer:
             slot=slot,
         )
 
+    def window_starts(self, length: int) -> tuple[np.ndarray, np.ndarray]:
+        """(env, slot) of every window of ``length`` valid consecutive slots (ring order)."""
+        if length < 1:
+            raise ValueError(f"sequence length must be positive, got {length}")
+        envs: list[np.ndarray] = []
+        slots: list[np.ndarray] = []
+        for e in range(self.n_envs):
+            filled = int(self.filled[e])
+            valid = self.valid[e, :filled]
+            if filled == self.slots:  # wrapped: windows may run past the end of the array
+                valid = np.concatenate([valid, valid[: length - 1]])
+            runs = np.concatenate([[0], np.cumsum(valid, dtype=np.int64)])
+            ok = np.flatnonzero(runs[length:] - runs[:-length] == length)
+            envs.append(np.full(len(ok), e, dtype=np.int64))
+            slots.append(ok)
+        return np.concatenate(envs), np.concatenate(slots)
+
+    def gather_sequences(
+        self, env_index: np.ndarray, start: np.ndarray, length: int, device: torch.device
+    ) -> SequenceBatch:
+        steps = (start[:, None] + np.arange(length + 1)) % self.slots  # (B, L + 1)
+        rows = env_index[:, None]
+        obs = {k: torch.from_numpy(v[rows, steps]).to(device) for k, v in self.obs.items()}
+        at = rows, steps[:, :length]
+        return SequenceBatch(
+            obs=obs if self.is_dict else obs[""],
+            action=torch.from_numpy(self.action[at]).to(device),
+            reward=torch.from_numpy(self.reward[at]).to(device),
+            terminated=torch.from_numpy(self.terminated[at].astype(np.float32)).to(device),
+            env_index=env_index,
+            start=start,
+        )
+
     # -- state for checkpoints ------------------------------------------------------------
     def state_arrays(self) -> dict[str, np.ndarray]:
         """The written part of the ring (slots ``[0, max filled)``) and the counters."""
@@ -225,3 +284,26 @@ class UniformSampler:
             slot_parts.append(slot[keep][:need])
             need -= len(env_parts[-1])
         return buffer.gather(np.concatenate(env_parts), np.concatenate(slot_parts), device)
+
+
+class SequenceSampler:
+    """Uniform over all windows of ``length`` transitions within one episode (LIM, §3.3).
+
+    The windows are enumerated exactly on each call (a cumulative sum over the
+    ``valid`` flags, ~1 ms for 10⁵ slots): no rejection loop that could spin
+    on a buffer of short episodes, and an empty result is a clear error.
+    """
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+
+    def sample(
+        self, buffer: ReplayBuffer, batch_size: int, length: int, device: torch.device
+    ) -> SequenceBatch:
+        env, slot = buffer.window_starts(length)
+        if len(env) == 0:
+            raise ValueError(
+                f"the replay holds no window of {length} transitions within one episode yet"
+            )
+        pick = self.rng.integers(0, len(env), size=batch_size)
+        return buffer.gather_sequences(env[pick], slot[pick], length, device)

@@ -1,0 +1,200 @@
+"""Imagined experience for the SAC batch (paper §3.3; Algorithm 1, line 13).
+
+1. Every τ_update = 10 env steps, :meth:`Imagination.maybe_refresh` takes fresh real
+   observations (the training loop passes a replay sample) and stores them with
+   their posterior q_φ(z_0 | o); between refreshes imagination starts from these
+   latents, so imagined experience stays grounded in recent real states (§3.3).
+2. :meth:`Imagination.transitions` rolls ⌈n / T⌉ trajectories of T = 5 steps from
+   randomly drawn starts with the current policy, acting on decoded observations
+   (the policy is the agent's own, observation in, action out), and keeps ``n``.
+3. :func:`mix_batches` makes a training batch of which exactly
+   :func:`imagined_count` (= round(γ_im · B), γ_im = 0.3) rows are imagined.
+
+Imagined rows carry ``env_index == slot == -1``: a prioritised replay must not
+update priorities for them, and a multi-step return estimator has no stored
+successors to read for them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import torch
+
+from lirl.agents.encoder import Observation
+from lirl.agents.lim_config import LIMConfig
+from lirl.agents.replay import Batch
+from lirl.agents.sac import SAC
+from lirl.agents.world_model import IMAGINED, Policy, WorldModel
+
+
+def imagined_count(batch_size: int, share: float) -> int:
+    """Rows of a ``batch_size`` batch that are imagined: the nearest integer to share · B."""
+    if not 0.0 <= share < 1.0:
+        raise ValueError(f"imagined share must lie in [0, 1), got {share}")
+    return math.floor(share * batch_size + 0.5)
+
+
+def _rows(batch: Batch, n: int) -> Batch:
+    def cut(obs: Observation) -> Observation:
+        return {k: v[:n] for k, v in obs.items()} if isinstance(obs, dict) else obs[:n]
+
+    return Batch(
+        obs=cut(batch.obs),
+        action=batch.action[:n],
+        reward=batch.reward[:n],
+        next_obs=cut(batch.next_obs),
+        terminated=batch.terminated[:n],
+        env_index=batch.env_index[:n],
+        slot=batch.slot[:n],
+        weight=None if batch.weight is None else batch.weight[:n],
+        discount=None if batch.discount is None else batch.discount[:n],
+    )
+
+
+def _cat_obs(a: Observation, b: Observation) -> Observation:
+    if isinstance(a, dict) and isinstance(b, dict):
+        return {k: torch.cat([a[k], b[k]]) for k in a}
+    assert isinstance(a, torch.Tensor) and isinstance(b, torch.Tensor)
+    return torch.cat([a, b])
+
+
+def mix_batches(real: Batch, imagined: Batch, share: float, batch_size: int | None = None) -> Batch:
+    """A batch of ``batch_size`` (default ``len(real)``) rows: the first B − n real rows,
+    then the first n = :func:`imagined_count` (B, share) imagined ones.
+
+    Sample ``real`` at B − n rows to waste none. Imagined rows get weight 1 where the
+    real ones carry importance weights; a ``discount`` (an n-step target's γ^n) must be
+    set on both parts or neither, since only its producer knows γ.
+    """
+    size = len(real) if batch_size is None else batch_size
+    n_imagined = imagined_count(size, share)
+    n_real = size - n_imagined
+    if len(real) < n_real or len(imagined) < n_imagined:
+        raise ValueError(
+            f"a batch of {size} with imagined share {share} needs {n_real} real and "
+            f"{n_imagined} imagined rows, got {len(real)} and {len(imagined)}"
+        )
+    return concat_batches(_rows(real, n_real), _rows(imagined, n_imagined))
+
+
+def concat_batches(a: Batch, b: Batch) -> Batch:
+    """Rows of ``a`` then ``b``; a missing ``weight`` counts as 1, ``discount`` must match."""
+    if (a.discount is None) != (b.discount is None):
+        raise ValueError("set discount on both the real and the imagined batch, or on neither")
+    weight = None
+    if a.weight is not None or b.weight is not None:
+        weight = torch.cat(
+            [torch.ones_like(x.reward) if x.weight is None else x.weight for x in (a, b)]
+        )
+    discount = None
+    if a.discount is not None and b.discount is not None:
+        discount = torch.cat([a.discount, b.discount])
+    return Batch(
+        obs=_cat_obs(a.obs, b.obs),
+        action=torch.cat([a.action, b.action]),
+        reward=torch.cat([a.reward, b.reward]),
+        next_obs=_cat_obs(a.next_obs, b.next_obs),
+        terminated=torch.cat([a.terminated, b.terminated]),
+        env_index=np.concatenate([a.env_index, b.env_index]),
+        slot=np.concatenate([a.slot, b.slot]),
+        weight=weight,
+        discount=discount,
+    )
+
+
+def is_imagined(batch: Batch) -> np.ndarray:
+    """Which rows of a (mixed) batch came from the world model."""
+    return np.asarray(batch.env_index == IMAGINED)
+
+
+def sac_policy(agent: SAC) -> Policy:
+    """The agent's current stochastic policy on tensor observations (what imagination acts with)."""
+
+    def act(obs: Observation) -> torch.Tensor:
+        action, _ = agent.actor(agent.encoder(obs))
+        return action
+
+    return act
+
+
+class Imagination:
+    """The starting latents of imagination and their τ_update refresh (module doc, 1–2)."""
+
+    def __init__(
+        self, world_model: WorldModel, rng: np.random.Generator, config: LIMConfig | None = None
+    ) -> None:
+        self.world_model = world_model
+        self.config = config or world_model.config
+        self.rng = rng
+        self.start_obs: dict[str, torch.Tensor] | None = None
+        self.start_mean: torch.Tensor | None = None
+        self.start_std: torch.Tensor | None = None
+        self.refreshed_at: int | None = None  # env step of the last refresh
+
+    def due(self, env_step: int) -> bool:
+        last = self.refreshed_at
+        return last is None or env_step - last >= self.config.refresh_every
+
+    @torch.no_grad()
+    def refresh(self, obs: Observation, env_step: int) -> None:
+        """Encode real observations as the new starting latents z_0."""
+        if not isinstance(obs, dict):
+            raise ValueError("imagination starts from map observations (a dict)")
+        posterior = self.world_model.posterior(obs)
+        self.start_obs = dict(obs)
+        self.start_mean, self.start_std = posterior.mean, posterior.stddev
+        self.refreshed_at = env_step
+
+    def maybe_refresh(self, env_step: int, real_obs: Callable[[], Observation]) -> bool:
+        """Refresh from ``real_obs()`` (called only when due) every τ_update env steps."""
+        if not self.due(env_step):
+            return False
+        self.refresh(real_obs(), env_step)
+        return True
+
+    @torch.no_grad()
+    def transitions(self, policy: Policy, n: int) -> Batch:
+        """Exactly ``n`` imagined transitions from ⌈n / T⌉ + more rollouts as terminations cut."""
+        if self.start_obs is None or self.start_mean is None or self.start_std is None:
+            raise RuntimeError("imagination has no starting latents: call refresh first")
+        horizon = self.config.horizon
+        parts: list[Batch] = []
+        have = 0
+        while have < n:
+            pick = torch.from_numpy(
+                self.rng.integers(0, len(self.start_mean), size=math.ceil((n - have) / horizon))
+            )
+            z0 = torch.normal(self.start_mean[pick], self.start_std[pick])
+            obs = {k: v[pick] for k, v in self.start_obs.items()}
+            parts.append(self.world_model.imagine(obs, policy, horizon, start=z0))
+            have += len(parts[-1])
+        out = parts[0]
+        for part in parts[1:]:
+            out = concat_batches(out, part)
+        return _rows(out, n)
+
+    def augment(self, real: Batch, policy: Policy, batch_size: int) -> Batch:
+        """``real`` (≥ B − n rows) plus n imagined rows: a batch of ``batch_size`` (line 13)."""
+        n = imagined_count(batch_size, self.config.imagined_share)
+        return mix_batches(
+            real, self.transitions(policy, n), self.config.imagined_share, batch_size
+        )
+
+    # -- state -----------------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "start_obs": self.start_obs,
+            "start_mean": self.start_mean,
+            "start_std": self.start_std,
+            "refreshed_at": self.refreshed_at,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.start_obs = state["start_obs"]
+        self.start_mean = state["start_mean"]
+        self.start_std = state["start_std"]
+        self.refreshed_at = state["refreshed_at"]

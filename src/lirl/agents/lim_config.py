@@ -1,0 +1,83 @@
+"""Settings of the latent imagination module, LIM (paper §3.3), validated on construction.
+
+The paper gives T = 5 (imagined trajectory length), τ_update = 10 env steps,
+γ_im = 0.3 and β = 0.5 on the ELBO's KL term. It gives no network sizes:
+those below are ours, chosen small because the world model trains beside
+SAC on two CPU cores (see ``benchmarks/world_model_figures.py`` for its cost).
+The config is flat (no nested dataclass) so it nests in a run's config and
+round-trips through :func:`lirl.agents.config.config_to_dict` unchanged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from lirl.agents.config import EncoderConfig, _positive_int, _unit
+from lirl.world.config import _positive, _require
+
+
+@dataclass(frozen=True)
+class LIMConfig:
+    """World model sizes and training, and the imagination schedule.
+
+    ``sequence_length`` is the number of real transitions per training window;
+    it defaults to ``horizon`` so the dynamics are trained over exactly the
+    open-loop depth at which imagination uses them. ``start_pool`` real
+    observations are encoded at each refresh; every imagined rollout starts
+    from one of them.
+    """
+
+    # Paper §3.3.
+    horizon: int = 5  # T
+    refresh_every: int = 10  # τ_update, env steps
+    imagined_share: float = 0.3  # γ_im
+    beta_kl: float = 0.5  # β
+    # Ours (the paper is silent).
+    latent_dim: int = 32
+    hidden_dim: int = 128  # GRU state and head widths
+    conv_channels: int = 12  # encoder CNN, one group per map scale
+    feature_dim: int = 128
+    lidar_hidden: int = 32
+    decoder_channels: int = 16  # channels of the last deconvolution's input
+    min_std: float = 0.1  # floor on prior/posterior σ, keeps the KL finite
+    learning_rate: float = 3e-4  # the paper's rate for all networks (§4.2)
+    grad_clip: float = 100.0
+    sequence_length: int = 5
+    sequence_batch: int = 16
+    start_pool: int = 256
+
+    def __post_init__(self) -> None:
+        for name in (
+            "horizon",
+            "refresh_every",
+            "latent_dim",
+            "hidden_dim",
+            "conv_channels",
+            "feature_dim",
+            "lidar_hidden",
+            "decoder_channels",
+            "sequence_length",
+            "sequence_batch",
+            "start_pool",
+        ):
+            _positive_int(f"lim.{name}", getattr(self, name))
+        _unit("lim.imagined_share", self.imagined_share)
+        _require(
+            self.imagined_share < 1.0,
+            f"lim.imagined_share must leave room for real transitions, got {self.imagined_share}",
+        )
+        _require(
+            isinstance(self.beta_kl, int | float) and self.beta_kl >= 0,
+            f"lim.beta_kl must be ≥ 0, got {self.beta_kl!r}",
+        )
+        _positive("lim.min_std", self.min_std)
+        _positive("lim.learning_rate", self.learning_rate)
+        _positive("lim.grad_clip", self.grad_clip)
+
+    def encoder_config(self) -> EncoderConfig:
+        """The world model's own encoder (not SAC's): same architecture, smaller."""
+        return EncoderConfig(
+            conv_channels=self.conv_channels,
+            lidar_hidden=self.lidar_hidden,
+            feature_dim=self.feature_dim,
+        )
