@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch
 
-from lirl.agents.replay import ReplayBuffer, UniformSampler
+from lirl.agents.replay import ReplayBuffer, SequenceSampler, UniformSampler
 
 from .conftest import MAP_SPACE
 
@@ -74,3 +75,31 @@ def test_state_arrays_round_trip() -> None:
     b.load_state_arrays(a.state_arrays())
     for key, value in a.state_arrays().items():
         assert np.array_equal(value, b.state_arrays()[key]), key
+
+
+def test_sequence_windows_never_cross_an_episode_end_or_the_write_head() -> None:
+    buffer = ReplayBuffer(MAP_SPACE, 2, capacity=40)
+    fill(buffer, 97, episode=7)  # wraps the ring twice, with the head mid-episode
+    batch = SequenceSampler(np.random.default_rng(0)).sample(buffer, 400, 4, torch.device("cpu"))
+    assert isinstance(batch.obs, dict)
+    t = batch.reward.numpy().astype(int)  # (B, 4): the step index within the episode
+    assert np.array_equal(np.diff(t, axis=1), np.ones((400, 3), dtype=int))
+    # Only a row's last transition may end its episode, and o_{k+1} follows o_k.
+    ends = batch.terminated.numpy() == 1
+    assert not ends[:, :-1].any() and ends[:, -1].any()
+    maps = batch.obs["maps"][:, :, 0, 0, 0].numpy().astype(int)
+    assert np.array_equal(maps[:, :4], t)
+    assert np.array_equal(
+        maps[:, 4], np.where(ends[:, -1], (500 + t[:, -1] + 1) % 256, t[:, -1] + 1)
+    )
+    # Every window starting at a valid slot with 4 valid slots is drawn (the sampler is exhaustive).
+    env, slot = buffer.window_starts(4)
+    assert set(zip(batch.env_index, batch.start, strict=True)) <= set(zip(env, slot, strict=True))
+    assert len(set(zip(batch.env_index, batch.start, strict=True))) == len(env)
+
+
+def test_sequence_sampler_refuses_a_buffer_without_a_long_enough_window() -> None:
+    buffer = ReplayBuffer(MAP_SPACE, 2, capacity=40)
+    fill(buffer, 12, episode=3)
+    with pytest.raises(ValueError, match="no window of 4 transitions"):
+        SequenceSampler(np.random.default_rng(0)).sample(buffer, 8, 4, torch.device("cpu"))

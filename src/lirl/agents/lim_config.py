@@ -40,7 +40,8 @@ class LIMConfig:
     lidar_hidden: int = 32
     decoder_channels: int = 16  # channels of the last deconvolution's input
     min_std: float = 0.1  # floor on prior/posterior σ, keeps the KL finite
-    learning_rate: float = 3e-4  # the paper's rate for all networks (§4.2)
+    # §4.2's 3e-4 is for the policy and value networks; the world model's is not given.
+    learning_rate: float = 1e-3
     grad_clip: float = 100.0
     sequence_length: int = 5
     sequence_batch: int = 16

@@ -130,7 +130,9 @@ class WorldModel:
         self.device = torch.device(device)
         self.action_dim = action_dim
         self.nets = _Networks(observation_space, action_dim, self.config).to(self.device)
-        self.optimizer = torch.optim.Adam(self.nets.parameters(), lr=self.config.learning_rate)
+        self.optimizer = torch.optim.Adam(
+            self.nets.parameters(), lr=self.config.learning_rate, fused=True
+        )
         self.updates = 0
 
     # -- distributions ---------------------------------------------------------------------
