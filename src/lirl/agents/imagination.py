@@ -164,10 +164,9 @@ class Imagination:
         horizon = self.config.horizon
         parts: list[Batch] = []
         have = 0
-        while have < n:
-            pick = torch.from_numpy(
-                self.rng.integers(0, len(self.start_mean), size=math.ceil((n - have) / horizon))
-            )
+        while not parts or have < n:  # n = 0 still rolls one start: a batch needs its keys
+            starts = max(1, math.ceil((n - have) / horizon))
+            pick = torch.from_numpy(self.rng.integers(0, len(self.start_mean), size=starts))
             z0 = torch.normal(self.start_mean[pick], self.start_std[pick])
             obs = {k: v[pick] for k, v in self.start_obs.items()}
             parts.append(self.world_model.imagine(obs, policy, horizon, start=z0))

@@ -1,0 +1,140 @@
+"""Imagined transitions fill exactly the share of a batch asked for (paper §3.3)."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+import pytest
+import torch
+
+from lirl.agents.config import EncoderConfig, SACConfig
+from lirl.agents.imagination import (
+    Imagination,
+    imagined_count,
+    is_imagined,
+    mix_batches,
+    sac_policy,
+)
+from lirl.agents.lim_config import LIMConfig
+from lirl.agents.replay import Batch
+from lirl.agents.sac import SAC
+from lirl.agents.world_model import IMAGINED, WorldModel
+
+from .conftest import MAP_SPACE
+
+SMALL = LIMConfig(latent_dim=8, hidden_dim=32, feature_dim=32, decoder_channels=4, start_pool=16)
+
+
+def map_obs(n: int, seed: int) -> dict[str, torch.Tensor]:
+    g = torch.Generator().manual_seed(seed)
+    return {
+        "maps": torch.randint(0, 256, (n, 12, 16, 16), dtype=torch.uint8, generator=g),
+        "lidar": torch.rand(n, 8, generator=g),
+    }
+
+
+def real_batch(n: int, weight: bool = False) -> Batch:
+    return Batch(
+        obs=map_obs(n, 0), action=torch.zeros(n, 2), reward=torch.arange(n, dtype=torch.float32),
+        next_obs=map_obs(n, 1), terminated=torch.zeros(n), env_index=np.zeros(n, dtype=np.int64),
+        slot=np.arange(n), weight=torch.full((n,), 0.5) if weight else None,
+    )  # fmt: skip
+
+
+@pytest.fixture
+def imagination() -> Imagination:
+    model = WorldModel(MAP_SPACE, 2, SMALL)
+    out = Imagination(model, np.random.default_rng(0))
+    out.refresh(map_obs(SMALL.start_pool, 2), env_step=0)
+    return out
+
+
+def policy() -> object:
+    agent = SAC(
+        MAP_SPACE, 2, SACConfig(hidden=(16,)), EncoderConfig(conv_channels=12, feature_dim=16)
+    )
+    return sac_policy(agent)
+
+
+@pytest.mark.parametrize("size", [1, 7, 64, 128, 256])
+@pytest.mark.parametrize("share", [0.0, 0.3, 0.5])
+def test_each_mixed_batch_holds_exactly_the_imagined_share(
+    imagination: Imagination, size: int, share: float
+) -> None:
+    n = imagined_count(size, share)
+    assert n == round(share * size + 1e-9)  # 0.3 · 128 = 38.4 → 38
+    batch = mix_batches(real_batch(size), imagination.transitions(policy(), n), share)
+    assert len(batch) == size
+    assert int(is_imagined(batch).sum()) == n
+    # Real rows come first and are the real ones, in order.
+    assert np.array_equal(batch.slot[: size - n], np.arange(size - n))
+    assert torch.equal(batch.reward[: size - n], torch.arange(size - n, dtype=torch.float32))
+
+
+def test_augment_makes_a_full_batch_from_the_real_rows_it_needs(imagination: Imagination) -> None:
+    n = imagined_count(128, 0.3)
+    batch = imagination.augment(real_batch(128 - n), policy(), batch_size=128)
+    assert len(batch) == 128 and int(is_imagined(batch).sum()) == n == 38
+    assert isinstance(batch.obs, dict) and batch.obs["maps"].dtype == torch.uint8
+
+
+def test_imagined_rows_weigh_one_beside_importance_weighted_real_rows(
+    imagination: Imagination,
+) -> None:
+    batch = mix_batches(real_batch(10, weight=True), imagination.transitions(policy(), 3), 0.3)
+    assert batch.weight is not None
+    assert torch.equal(batch.weight, torch.tensor([0.5] * 7 + [1.0] * 3))
+
+
+def test_mixing_refuses_too_few_rows_and_a_one_sided_discount(imagination: Imagination) -> None:
+    imagined = imagination.transitions(policy(), 2)
+    with pytest.raises(ValueError, match="needs 7 real and 3 imagined rows, got 10 and 2"):
+        mix_batches(real_batch(10), imagined, 0.3)
+    real = real_batch(10)
+    real.discount = torch.full((10,), 0.99)
+    with pytest.raises(ValueError, match="discount"):
+        mix_batches(real, imagination.transitions(policy(), 3), 0.3)
+    with pytest.raises(ValueError, match="share"):
+        imagined_count(10, 1.0)
+
+
+def test_terminations_cut_rollouts_yet_the_count_is_exact(imagination: Imagination) -> None:
+    with torch.no_grad():
+        imagination.world_model.nets.termination[-1].bias.fill_(50.0)
+    batch = imagination.transitions(policy(), 11)
+    assert len(batch) == 11 and torch.all(batch.terminated == 1)
+    assert np.all(batch.env_index == IMAGINED)
+
+
+def test_starting_latents_are_refreshed_every_tau_update_env_steps() -> None:
+    model = WorldModel(MAP_SPACE, 2, SMALL)
+    imagination = Imagination(model, np.random.default_rng(0))
+    fetched: list[int] = []
+
+    def real(step: int) -> dict[str, torch.Tensor]:
+        fetched.append(step)
+        return map_obs(4, step)
+
+    for step in range(0, 42, 2):  # two envs: the step counter moves by 2
+        imagination.maybe_refresh(step, lambda s=step: real(s))
+    assert fetched == [0, 10, 20, 30, 40]
+    with pytest.raises(RuntimeError, match="call refresh first"):
+        Imagination(model, np.random.default_rng(0)).transitions(lambda o: o["lidar"][:, :2], 1)
+
+
+def test_imagination_state_round_trips(imagination: Imagination) -> None:
+    saved = io.BytesIO()
+    torch.save(imagination.state_dict(), saved)
+    saved.seek(0)
+    other = Imagination(imagination.world_model, np.random.default_rng(0))
+    other.load_state_dict(torch.load(saved, weights_only=True))
+    assert other.refreshed_at == 0 and not other.due(9) and other.due(10)
+    assert other.start_mean is not None and imagination.start_mean is not None
+    assert torch.equal(other.start_mean, imagination.start_mean)
+    torch.manual_seed(3)
+    a = imagination.transitions(lambda o: torch.zeros(len(o["lidar"]), 2), 5)
+    torch.manual_seed(3)
+    b = other.transitions(lambda o: torch.zeros(len(o["lidar"]), 2), 5)
+    assert isinstance(a.next_obs, dict) and isinstance(b.next_obs, dict)
+    assert torch.equal(a.next_obs["maps"], b.next_obs["maps"])
