@@ -7,8 +7,9 @@ the training windows for ``--minutes``, then prints on held-out windows:
 * the one-step and 5-step open-loop error (mean squared, maps and lidar in [0, 1])
   of the model given the real actions, against repeating the last frame and
   against the training set's mean frame;
-* FLOPs (torch's FlopCounterMode) and median ms of one world-model train step and
-  of one imagination of round(0.3 · 128) = 38 transitions with a SAC policy;
+* FLOPs (torch's FlopCounterMode) and median ms of one world-model train step, of
+  one imagination of round(0.3 · 128) = 38 transitions with a SAC policy, and of one
+  default SAC update at batch 128 beside them (same process, same load);
 
 and saves 5-step imagined maps beside the real ones (finest two scales, coverage /
 obstacle / frontier as RGB) to docs/figures/world_model_imagination.png.
@@ -90,7 +91,13 @@ def cost(model: WorldModel, sampler: SequenceSampler, train: Any, space: gym.Spa
         with torch.no_grad():
             imagination.transitions(policy, n)
 
-    for name, fn in (("world-model train step", step), ("imagination", imagine)):
+    replay = UniformSampler(np.random.default_rng(1))
+
+    def sac_update() -> None:
+        agent.update(replay.sample(train, 128, CPU))
+
+    jobs = (("world-model train step", step), ("imagination", imagine), ("SAC update", sac_update))
+    for name, fn in jobs:
         fn()
         with FlopCounterMode(display=False) as counter:
             fn()
@@ -111,11 +118,13 @@ def picture(model: WorldModel, seq: SequenceBatch, path: Path) -> None:
     assert isinstance(seq.obs, dict)
     first = {k: v[:1, 0] for k, v in seq.obs.items()}
     predicted = model.predict(first, seq.action[:1])
+    with torch.no_grad():  # the imagined row's first frame: o_0 through encoder and decoder
+        reconstructed = model.decode(model.posterior(first).mean)["maps"][0]
     steps = seq.length + 1
     fig, axes = plt.subplots(4, steps, figsize=(1.6 * steps, 6.8))
     for t in range(steps):
         real = seq.obs["maps"][0, t].float() / 255.0
-        imagined = real if t == 0 else predicted[t - 1]["maps"][0]
+        imagined = reconstructed if t == 0 else predicted[t - 1]["maps"][0]
         for row, (maps, scale, label) in enumerate(
             [
                 (real, 0, "real"),
@@ -132,7 +141,7 @@ def picture(model: WorldModel, seq: SequenceBatch, path: Path) -> None:
             if t == 0:
                 ax.set_ylabel(f"{label}\nscale {scale + 1}", fontsize=8)
             if row == 0:
-                ax.set_title("o_0 (given)" if t == 0 else f"t+{t}", fontsize=8)
+                ax.set_title("o_0 (imagined: decoded)" if t == 0 else f"t+{t}", fontsize=8)
     fig.suptitle(
         "LIM: open-loop imagination from o_0 with the real actions "
         "(R coverage, G obstacle, B frontier)",

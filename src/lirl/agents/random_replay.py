@@ -15,10 +15,15 @@ from lirl.agents.replay import ReplayBuffer
 def record_random_steps(
     env: gym.Env[Any, Any], steps: int, seed: int, capacity: int | None = None
 ) -> ReplayBuffer:
-    """``steps`` transitions of one env under a ~ U[−1, 1]^d, episodes reset as they end."""
+    """``steps`` transitions of one env under a ~ U[−1, 1]^d, episodes reset as they end.
+
+    Each episode end costs one slot (replay.py), so the default capacity leaves room for
+    one end per 50 steps; beyond that the oldest steps are overwritten.
+    """
     space = env.action_space
     assert isinstance(space, gym.spaces.Box) and space.shape is not None
-    buffer = ReplayBuffer(env.observation_space, space.shape[0], capacity or steps + 2, n_envs=1)
+    size = capacity or steps + steps // 50 + 2
+    buffer = ReplayBuffer(env.observation_space, space.shape[0], size, n_envs=1)
     rng = np.random.default_rng(seed)
     obs, _ = env.reset(seed=seed)
     for _ in range(steps):
