@@ -199,6 +199,7 @@ class ReplayBuffer:
     def gather_sequences(
         self, env_index: np.ndarray, start: np.ndarray, length: int, device: torch.device
     ) -> SequenceBatch:
+        """The ``length`` transitions from each (env, start): starts from :meth:`window_starts`."""
         steps = (start[:, None] + np.arange(length + 1)) % self.slots  # (B, L + 1)
         rows = env_index[:, None]
         obs = {k: torch.from_numpy(v[rows, steps]).to(device) for k, v in self.obs.items()}
