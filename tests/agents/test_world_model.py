@@ -67,8 +67,8 @@ def test_negative_elbo_falls_on_held_out_office_sequences(office, trained) -> No
 
 
 def test_five_step_prediction_beats_repeating_the_last_frame(office, trained) -> None:  # type: ignore[no-untyped-def]
-    """Held-out windows; a weak claim (at 5 steps the mean frame also beats repeat-last:
-    the egocentric maps rotate with the robot), see docs/benchmarks.md for the figures."""
+    """On held-out windows, after 120 small updates (3 seeds: 0.042 against 0.052). The
+    longer run of benchmarks/world_model_figures.py also wins at one step (docs/benchmarks.md)."""
     model, _ = trained
     seq = held_out(office[1])
     assert isinstance(seq.obs, dict)

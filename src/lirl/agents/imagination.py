@@ -122,7 +122,11 @@ def sac_policy(agent: SAC) -> Policy:
 
 
 class Imagination:
-    """The starting latents of imagination and their τ_update refresh (module doc, 1–2)."""
+    """The starting latents of imagination and their τ_update refresh (module doc, 1–2).
+
+    ``rng`` picks the starts: pass the run's generator, whose state a checkpoint saves,
+    and :meth:`state_dict` holds the rest, so a resumed run imagines what it would have.
+    """
 
     def __init__(
         self, world_model: WorldModel, rng: np.random.Generator, config: LIMConfig | None = None
