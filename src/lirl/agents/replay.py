@@ -15,8 +15,9 @@ importance weights so a prioritised replay can update priorities from TD errors.
 The world model of LIM (§3.3) learns from *sequences*: :class:`SequenceSampler`
 draws contiguous windows of one env's slots. A window is usable exactly when
 every slot in it starts a stored transition: the slot after an episode's last
-transition holds its final observation and is not valid, and so is the slot at
-each env's write head, so no valid window crosses an episode end or the head.
+transition holds its final observation and is not valid, and either the slot at
+an env's write head or the one before it is not valid, so no valid window
+crosses an episode end or runs from new data into old.
 """
 
 from __future__ import annotations
@@ -291,8 +292,9 @@ class SequenceSampler:
     """Uniform over all windows of ``length`` transitions within one episode (LIM, §3.3).
 
     The windows are enumerated exactly on each call (a cumulative sum over the
-    ``valid`` flags, ~1 ms for 10⁵ slots): no rejection loop that could spin
-    on a buffer of short episodes, and an empty result is a clear error.
+    ``valid`` flags; 5 ms for 10⁵ slots on the loaded 2-core VM, a few % of a
+    world-model step): no rejection loop that could spin on a buffer of short
+    episodes, and a buffer without a window is a clear error.
     """
 
     def __init__(self, rng: np.random.Generator) -> None:
