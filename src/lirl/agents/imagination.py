@@ -154,7 +154,10 @@ class Imagination:
         self.refreshed_at = env_step
 
     def maybe_refresh(self, env_step: int, real_obs: Callable[[], Observation]) -> bool:
-        """Refresh from ``real_obs()`` (called only when due) every τ_update env steps."""
+        """Refresh from ``real_obs()`` (called only when due) every τ_update env steps.
+
+        The loop passes e.g. ``lambda: sampler.sample(buffer, cfg.start_pool, device).obs``.
+        """
         if not self.due(env_step):
             return False
         self.refresh(real_obs(), env_step)
