@@ -18,6 +18,9 @@ CoverageMode = Literal["mowing", "exploration"]
 ChangeKind = Literal["add", "remove"]
 ShapeKind = Literal["rectangle", "disc"]
 SCENARIO_NAMES = ("office", "warehouse", "outdoor")
+IN_MEMORY_MAP = "in-memory"
+"""The scenario label of a world whose map is handed to ``CoverageEnv(ground_truth=...)``
+(the curriculum's generated rooms) rather than generated or read from a file."""
 
 
 def _require(condition: bool, message: str) -> None:
@@ -246,7 +249,7 @@ class EnvConfig:
     def __post_init__(self) -> None:
         if self.map_path is None:
             _require(
-                self.scenario in SCENARIO_NAMES,
+                self.scenario in (*SCENARIO_NAMES, IN_MEMORY_MAP),
                 f"scenario must be one of {list(SCENARIO_NAMES)} or a map file, "
                 f"got {self.scenario!r}",
             )

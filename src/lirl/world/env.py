@@ -18,7 +18,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from lirl.world import kernels, scenarios
-from lirl.world.config import EnvConfig
+from lirl.world.config import IN_MEMORY_MAP, EnvConfig
 from lirl.world.grid import GroundTruthMap, load_map
 from lirl.world.state import World
 
@@ -32,11 +32,19 @@ class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
     Actions are (v / v_max, ω / ω_max) in [-1, 1]² (§3.1.2); out-of-range
     values are clipped and NaN or infinite values raise ``ValueError``.
     ``env.world`` exposes the robot's knowledge for classical planners.
+    ``ground_truth`` gives the map in memory instead of from the config's
+    scenario or file (the curriculum's generated rooms); its cell size must be
+    the config's.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, config: EnvConfig | None = None, render_mode: str | None = None) -> None:
+    def __init__(
+        self,
+        config: EnvConfig | None = None,
+        render_mode: str | None = None,
+        ground_truth: GroundTruthMap | None = None,
+    ) -> None:
         self.config = config if config is not None else EnvConfig.for_scenario("office")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
@@ -55,7 +63,16 @@ class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
             }
         )
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
-        self._fixed_map = self._load_fixed_map()
+        if ground_truth is not None and not math.isclose(
+            ground_truth.cell_size, self.config.cell_size
+        ):
+            raise ValueError(
+                f"ground_truth cell size {ground_truth.cell_size} differs from the config's "
+                f"cell_size {self.config.cell_size}"
+            )
+        self._fixed_map = ground_truth or self._load_fixed_map()
+        if self._fixed_map is None and self.config.scenario == IN_MEMORY_MAP:
+            raise ValueError(f"scenario {IN_MEMORY_MAP!r} needs the map as ground_truth")
         self._changes = sorted(self.config.changes, key=lambda change: change.time)
         self._change_times = [change.time for change in self._changes]
         self._world: World | None = None

@@ -1,0 +1,320 @@
+"""Training worlds from a distribution that grows (issue 10 §3; Jonnarth et al. 2024).
+
+A curriculum is data (:class:`CurriculumConfig`, saved with the run): an
+ordered list of stages, each a source of worlds (random rooms, map files, or
+random variants of a built-in scenario) and the goal coverage that ends an
+episode there. The agent moves to the next stage once it reaches the goal
+in ``promote_at`` of the last ``window`` episodes of the current one — the
+"level completed" rule of rl-cpp, made statistical so it also works for
+sources with infinitely many maps. The default curriculum ends on the
+target scenario's random variants with the goal rising 0.90 → 0.95 → 0.97
+→ 0.99, so the agent first learns to cover most of a map, then to finish it.
+
+:class:`CurriculumProgress` is the stage counter the training loop owns
+(and checkpoints); :class:`CurriculumEnv` is the Gymnasium env each worker
+runs, told the current stage through :meth:`CurriculumEnv.set_stage` (a
+``VectorEnv.call``, so sync and async vector envs both work). The robot,
+sensor, observation and reward come from the run's base config in every
+stage, so the observation space never changes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from lirl.world.config import IN_MEMORY_MAP, SCENARIO_NAMES, EnvConfig, EpisodeConfig
+from lirl.world.env import CoverageEnv, Observation
+from lirl.world.grid import load_map
+from lirl.world.rooms import RoomSpec, generate_room
+
+RL_CPP_METERS_PER_PIXEL = 0.0375
+RL_CPP_ROBOT_RADIUS = 0.15
+"""The rl-cpp maps are drawn for a 0.15 m robot at 0.0375 m/px; other robots see them scaled."""
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One level: where its worlds come from and the coverage that ends an episode.
+
+    Exactly one source: ``rooms`` (random rooms), ``scenario`` (random variants
+    of office / warehouse / outdoor) or ``maps`` (files, at ``meters_per_pixel``).
+    Episodes on rooms and map files are capped at ``time_factor`` times the
+    ideal coverage time of the map (free area ÷ (swath · v_max)); scenario
+    stages keep the base config's cap.
+    """
+
+    name: str
+    goal_coverage: float = 0.9
+    rooms: RoomSpec | None = None
+    scenario: str | None = None
+    maps: tuple[str, ...] = ()
+    meters_per_pixel: float | None = None
+    time_factor: float = 4.0
+
+    def __post_init__(self) -> None:
+        sources = [self.rooms is not None, self.scenario is not None, bool(self.maps)]
+        if sum(sources) != 1:
+            raise ValueError(
+                f"curriculum stage {self.name!r} needs exactly one of rooms, scenario or maps"
+            )
+        if not 0 < self.goal_coverage <= 1:
+            raise ValueError(
+                f"curriculum stage {self.name!r}: goal_coverage must be in (0, 1], "
+                f"got {self.goal_coverage!r}"
+            )
+        if self.scenario is not None and self.scenario not in SCENARIO_NAMES:
+            raise ValueError(
+                f"curriculum stage {self.name!r}: scenario must be one of "
+                f"{list(SCENARIO_NAMES)}, got {self.scenario!r}"
+            )
+        if self.maps and not (self.meters_per_pixel or 0) > 0:
+            raise ValueError(
+                f"curriculum stage {self.name!r}: maps need a positive meters_per_pixel"
+            )
+        if not self.time_factor > 1:
+            raise ValueError(
+                f"curriculum stage {self.name!r}: time_factor must be > 1, got {self.time_factor!r}"
+            )
+
+
+@dataclass(frozen=True)
+class CurriculumConfig:
+    """The stages in order and the promotion rule; saved with the run."""
+
+    stages: tuple[Stage, ...]
+    window: int = 20
+    promote_at: float = 0.8
+
+    def __post_init__(self) -> None:
+        if not self.stages:
+            raise ValueError("a curriculum needs at least one stage")
+        if not isinstance(self.window, int) or self.window < 1:
+            raise ValueError(f"curriculum.window must be a positive integer, got {self.window!r}")
+        if not 0 < self.promote_at <= 1:
+            raise ValueError(f"curriculum.promote_at must be in (0, 1], got {self.promote_at!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> CurriculumConfig:
+        unknown = set(data) - {"stages", "window", "promote_at"}
+        if unknown:
+            raise ValueError(f"curriculum: unknown keys {sorted(unknown)}")
+        stages = []
+        for item in data.get("stages", ()):
+            values = dict(item)
+            if values.get("rooms") is not None:
+                values["rooms"] = RoomSpec(**values["rooms"])
+            values["maps"] = tuple(values.get("maps", ()))
+            try:
+                stages.append(Stage(**values))
+            except TypeError as error:
+                raise ValueError(f"curriculum stage {values.get('name')!r}: {error}") from None
+        rest = {k: v for k, v in data.items() if k != "stages"}
+        return cls(stages=tuple(stages), **rest)
+
+
+def default_curriculum(base: EnvConfig, maps_dir: str | Path | None = None) -> CurriculumConfig:
+    """Empty rooms, furnished rooms, optional map files, then the target with a rising goal.
+
+    The target is the base config's scenario (random variants) or its map
+    file. ``maps_dir`` adds every ``train_*.png`` in it (the rl-cpp training
+    maps), in name order, scaled so the map looks to this robot as it looks
+    to rl-cpp's.
+    """
+    stages = [
+        Stage("empty rooms", rooms=RoomSpec(16.0, 40.0)),
+        Stage("furnished rooms", rooms=RoomSpec(16.0, 60.0, 6, 0.5)),
+    ]
+    if maps_dir is not None:
+        files = sorted(str(p.resolve()) for p in Path(maps_dir).glob("train_*.png"))
+        if not files:
+            raise ValueError(f"curriculum maps: no train_*.png in {str(maps_dir)!r}")
+        scale = RL_CPP_METERS_PER_PIXEL * base.robot.radius / RL_CPP_ROBOT_RADIUS
+        stages.append(Stage("map files", maps=tuple(files), meters_per_pixel=scale))
+    for goal in (0.9, 0.95, 0.97, 0.99):
+        if base.map_path is not None:
+            target = Stage(
+                f"target map, goal {goal:.2f}",
+                goal_coverage=goal,
+                maps=(base.map_path,),
+                meters_per_pixel=base.meters_per_pixel,
+            )
+        else:
+            target = Stage(
+                f"{base.scenario} variants, goal {goal:.2f}",
+                goal_coverage=goal,
+                scenario=base.scenario,
+            )
+        stages.append(target)
+    return CurriculumConfig(tuple(stages))
+
+
+@dataclass
+class CurriculumProgress:
+    """Which stage the agent is in and its recent successes there."""
+
+    config: CurriculumConfig
+    stage: int = 0
+    recent: deque[bool] = field(default_factory=deque)
+
+    def record(self, reached_goal: bool) -> bool:
+        """Count one finished episode; True when this promotes the agent to the next stage."""
+        self.recent.append(bool(reached_goal))
+        while len(self.recent) > self.config.window:
+            self.recent.popleft()
+        last = len(self.config.stages) - 1
+        full = len(self.recent) == self.config.window
+        if self.stage < last and full and self.success_rate >= self.config.promote_at:
+            self.stage += 1
+            self.recent.clear()
+            return True
+        return False
+
+    @property
+    def success_rate(self) -> float:
+        return sum(self.recent) / len(self.recent) if self.recent else 0.0
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"stage": self.stage, "recent": list(self.recent)}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        stage = int(state["stage"])
+        if not 0 <= stage < len(self.config.stages):
+            raise ValueError(
+                f"curriculum state names stage {stage}, but the curriculum has "
+                f"{len(self.config.stages)} stages"
+            )
+        self.stage = stage
+        self.recent = deque(bool(v) for v in state["recent"])
+
+
+class CurriculumEnv(gym.Env[Observation, NDArray[np.float32]]):
+    """A coverage env whose every episode is drawn from the current curriculum stage."""
+
+    metadata = CoverageEnv.metadata
+
+    def __init__(
+        self,
+        base: EnvConfig,
+        curriculum: CurriculumConfig,
+        stage: int = 0,
+        render_mode: str | None = None,
+    ) -> None:
+        self.base = base
+        self.curriculum = curriculum
+        self.render_mode = render_mode
+        probe = CoverageEnv(base)
+        self.observation_space = probe.observation_space
+        self.action_space = probe.action_space
+        self._fixed: dict[tuple[int, int], CoverageEnv] = {}
+        self._env: CoverageEnv | None = None
+        self.stage = 0
+        self.set_stage(stage)
+
+    def set_stage(self, stage: int) -> None:
+        """Draw later episodes from ``stage`` (the one running is not interrupted)."""
+        if not 0 <= stage < len(self.curriculum.stages):
+            raise ValueError(
+                f"curriculum stage must be in [0, {len(self.curriculum.stages)}), got {stage!r}"
+            )
+        self.stage = stage
+
+    @property
+    def env(self) -> CoverageEnv:
+        """The coverage env of the running episode (planners read its ``world``)."""
+        if self._env is None:
+            raise RuntimeError("call reset() before using the environment")
+        return self._env
+
+    @property
+    def world(self) -> Any:
+        return self.env.world
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Observation, dict[str, Any]]:
+        super().reset(seed=seed)
+        self._env = self._draw(self.curriculum.stages[self.stage])
+        obs, info = self._env.reset(seed=int(self.np_random.integers(2**31)), options=options)
+        return obs, {**info, "curriculum_stage": self.stage}
+
+    def step(
+        self, action: NDArray[np.float32]
+    ) -> tuple[Observation, SupportsFloat, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return obs, reward, terminated, truncated, {**info, "curriculum_stage": self.stage}
+
+    def render(self) -> NDArray[np.uint8] | None:
+        return self.env.render()
+
+    def _draw(self, stage: Stage) -> CoverageEnv:
+        episode = dataclasses.replace(self.base.episode, goal_coverage=stage.goal_coverage)
+        if stage.rooms is not None:
+            truth = generate_room(
+                self.np_random, self.base.cell_size, self.base.robot.radius, stage.rooms
+            )
+            free_area = float((~truth.obstacles).sum()) * truth.cell_size**2
+            config = dataclasses.replace(
+                self.base,
+                scenario=IN_MEMORY_MAP,
+                map_seed=None,
+                map_path=None,
+                start_pose=None,
+                changes=(),
+                episode=self._capped(episode, stage, free_area),
+            )
+            return CoverageEnv(config, render_mode=self.render_mode, ground_truth=truth)
+        index = int(self.np_random.integers(len(stage.maps))) if stage.maps else 0
+        key = (self.stage, index)
+        if key not in self._fixed:
+            self._fixed[key] = self._fixed_env(stage, index, episode)
+        return self._fixed[key]
+
+    def _fixed_env(self, stage: Stage, index: int, episode: EpisodeConfig) -> CoverageEnv:
+        if stage.scenario is not None:
+            config = dataclasses.replace(
+                EnvConfig.for_scenario(stage.scenario),
+                map_seed=None,
+                robot=self.base.robot,
+                lidar=self.base.lidar,
+                coverage=self.base.coverage,
+                observation=self.base.observation,
+                reward=self.base.reward,
+                episode=episode,
+            )
+            return CoverageEnv(config, render_mode=self.render_mode)
+        scale = float(stage.meters_per_pixel or 0.0)
+        truth = load_map(stage.maps[index], scale, scale)
+        free_area = float((~truth.obstacles).sum()) * truth.cell_size**2
+        config = dataclasses.replace(
+            self.base,
+            scenario="mapfile",
+            map_seed=None,
+            map_path=stage.maps[index],
+            meters_per_pixel=scale,
+            cell_size=scale,
+            start_pose=None,
+            changes=(),
+            episode=self._capped(episode, stage, free_area),
+        )
+        return CoverageEnv(config, render_mode=self.render_mode, ground_truth=truth)
+
+    def _capped(self, episode: EpisodeConfig, stage: Stage, free_area: float) -> EpisodeConfig:
+        robot = self.base.robot
+        ideal = free_area / (self.base.swath_width * robot.max_linear_speed)
+        max_time = max(stage.time_factor * ideal, 10 * episode.dt)
+        return dataclasses.replace(
+            episode,
+            max_time=max_time,
+            max_stall_time=min(episode.max_stall_time, max(max_time / 4, 10 * episode.dt)),
+        )

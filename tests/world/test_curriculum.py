@@ -1,0 +1,132 @@
+"""The curriculum: rooms are passable walled boxes; stages advance by the rule, resume exactly."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from scipy import ndimage
+
+from lirl.world.config import EnvConfig
+from lirl.world.curriculum import (
+    CurriculumConfig,
+    CurriculumEnv,
+    CurriculumProgress,
+    Stage,
+    default_curriculum,
+)
+from lirl.world.env import CoverageEnv
+from lirl.world.rooms import RoomSpec, generate_room
+
+OFFICE = EnvConfig.for_scenario("office")
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_a_room_is_walled_sized_by_the_robot_and_its_free_space_is_one_region(seed: int) -> None:
+    spec = RoomSpec(16.0, 40.0, max_obstacles=6, partition_probability=0.5)
+    room = generate_room(np.random.default_rng(seed), 0.1, 0.6, spec)
+    grid = room.obstacles
+    assert grid[0, :].all() and grid[-1, :].all() and grid[:, 0].all() and grid[:, -1].all()
+    rows, cols = grid.shape
+    assert rows * 0.1 >= 16 * 0.6 and cols * 0.1 <= 40 * 0.6 + 2 * 0.3 + 0.2
+    # The door and the obstacle clearances keep every free cell wide enough for the robot
+    # connected: eroding by the robot radius leaves a single region.
+    drivable = ndimage.distance_transform_edt(~grid) * 0.1 > 0.6 + 0.15
+    _, regions = ndimage.label(drivable)
+    assert regions == 1
+
+
+def test_room_spec_and_stage_errors_name_the_problem() -> None:
+    with pytest.raises(ValueError, match="min_side"):
+        RoomSpec(4.0, 10.0)
+    with pytest.raises(ValueError, match="exactly one of rooms, scenario or maps"):
+        Stage("both", rooms=RoomSpec(), scenario="office")
+    with pytest.raises(ValueError, match="scenario must be one of"):
+        Stage("typo", scenario="offfice")
+    with pytest.raises(ValueError, match="unknown keys"):
+        CurriculumConfig.from_dict({"stages": [], "windw": 3})
+
+
+def test_config_round_trips_through_a_dict(tmp_path: Path) -> None:
+    _room_file(tmp_path / "train_1.npy")
+    config = default_curriculum(OFFICE)
+    assert CurriculumConfig.from_dict(config.to_dict()) == config
+    goals = [stage.goal_coverage for stage in config.stages]
+    assert goals[-4:] == [0.9, 0.95, 0.97, 0.99]
+
+
+def _progress(window: int = 4, promote_at: float = 0.75) -> CurriculumProgress:
+    stages = (
+        Stage("a", rooms=RoomSpec()),
+        Stage("b", rooms=RoomSpec()),
+        Stage("c", scenario="office"),
+    )
+    return CurriculumProgress(CurriculumConfig(stages, window=window, promote_at=promote_at))
+
+
+def test_promotion_needs_a_full_window_at_the_rate_and_stops_at_the_last_stage() -> None:
+    progress = _progress()
+    assert [progress.record(True) for _ in range(3)] == [False, False, False]
+    assert progress.record(False)  # 3 of 4 = 0.75
+    assert progress.stage == 1 and not progress.recent
+    for outcome in (True, False, True, False, True, False):
+        assert not progress.record(outcome)  # never 3 of the last 4
+    assert [progress.record(True) for _ in range(2)] == [False, True]  # T F T T
+    assert progress.stage == 2
+    assert not any(progress.record(True) for _ in range(10))
+    assert progress.stage == 2
+
+
+def test_progress_resumes_exactly() -> None:
+    outcomes = [True, False, True, True, True, False, True, True, True, True]
+    whole = _progress()
+    stages_whole = [(whole.record(o), whole.stage) for o in outcomes]
+    first = _progress()
+    stages_split = [(first.record(o), first.stage) for o in outcomes[:5]]
+    second = _progress()
+    second.load_state_dict(first.state_dict())
+    stages_split += [(second.record(o), second.stage) for o in outcomes[5:]]
+    assert stages_split == stages_whole
+    with pytest.raises(ValueError, match="stage 7"):
+        second.load_state_dict({"stage": 7, "recent": []})
+
+
+def _room_file(path: Path) -> None:
+    grid = np.zeros((40, 60), dtype=np.uint8)
+    grid[0, :] = grid[-1, :] = grid[:, 0] = grid[:, -1] = 1
+    grid[15:25, 25:35] = 1
+    np.save(path, grid)
+
+
+def test_env_draws_each_episode_from_the_current_stage(tmp_path: Path) -> None:
+    _room_file(tmp_path / "room.npy")
+    base = EnvConfig.from_map_file(tmp_path / "room.npy", 0.05)
+    stages = (
+        Stage("rooms", goal_coverage=0.8, rooms=RoomSpec(16.0, 24.0)),
+        Stage(
+            "files", goal_coverage=0.85, maps=(str(tmp_path / "room.npy"),), meters_per_pixel=0.05
+        ),
+    )
+    env = CurriculumEnv(base, CurriculumConfig(stages))
+    assert env.observation_space == CoverageEnv(base).observation_space
+    obs, info = env.reset(seed=0)
+    assert info["curriculum_stage"] == 0
+    assert env.env.config.scenario == "in-memory"
+    assert env.env.config.episode.goal_coverage == 0.8
+    assert env.observation_space.contains(obs)
+    env.set_stage(1)
+    info = env.step(np.zeros(2, dtype=np.float32))[4]
+    assert info["curriculum_stage"] == 1
+    assert env.env.config.scenario == "in-memory"  # the running episode keeps its world
+    env.reset(seed=1)
+    assert env.env.config.map_path == str(tmp_path / "room.npy")
+    assert env.env.config.episode.goal_coverage == 0.85
+    with pytest.raises(ValueError, match="curriculum stage must be in"):
+        env.set_stage(2)
+
+
+def test_curriculum_env_follows_the_gymnasium_contract() -> None:
+    stages = (Stage("rooms", rooms=RoomSpec(16.0, 24.0)),)
+    check_env(CurriculumEnv(OFFICE, CurriculumConfig(stages)), skip_render_check=True)
