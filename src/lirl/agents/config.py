@@ -17,6 +17,7 @@ from typing import Any, Literal, TypeVar
 
 # One set of validators for every config in lirl.
 from lirl.world.config import _positive, _require
+from lirl.world.curriculum import CurriculumConfig
 
 AgentName = Literal["sac", "ddpg", "ppo"]
 QTarget = Literal["twin_q", "value", "paper"]
@@ -189,6 +190,7 @@ class RunConfig:
     sac: SACConfig = field(default_factory=SACConfig)
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
+    curriculum: CurriculumConfig | None = None  # training worlds; evaluation stays on env_id
 
     def __post_init__(self) -> None:
         _require(self.agent in ("sac", "ddpg", "ppo"), f"agent must be sac|ddpg|ppo: {self.agent}")
@@ -245,4 +247,6 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
     top = {k: v for k, v in data.items() if k not in parts}
     nested: dict[str, Any] = {k: _build(cls, dict(data.get(k, {}))) for k, cls in parts.items()}
     top["env_kwargs"] = dict(top.get("env_kwargs", {}))
+    if top.get("curriculum") is not None:
+        top["curriculum"] = CurriculumConfig.from_dict(top["curriculum"])
     return _build(RunConfig, {**top, **nested})

@@ -9,6 +9,7 @@ import numpy as np
 
 import lirl  # noqa: F401  (registers the lirl/* ids)
 from lirl.agents.config import RunConfig
+from lirl.world.config import EnvConfig
 
 
 class Agent(Protocol):
@@ -30,10 +31,37 @@ def make_env(config: RunConfig, render_mode: str | None = None) -> gym.Env[Any, 
     return gym.make(config.env_id, **kwargs)
 
 
-def make_vector_env(config: RunConfig) -> gym.vector.VectorEnv[Any, Any, Any]:
-    """``n_envs`` copies; a finished episode resets in the same step and hands its
+def make_training_env(config: RunConfig) -> gym.Env[Any, Any]:
+    """The env one training worker runs: ``env_id`` itself, or its curriculum.
+
+    A curriculum keeps the robot, sensor, observation and reward of the
+    ``env_id`` world (its base config) and draws the maps stage by stage.
+    """
+    if config.curriculum is None:
+        return make_env(config)
+    from lirl.world.curriculum import CurriculumEnv
+
+    return CurriculumEnv(world_config(config), config.curriculum)
+
+
+def world_config(config: RunConfig) -> EnvConfig:
+    """The :class:`EnvConfig` of the run's ``env_id`` world (a lirl coverage env)."""
+    from lirl.world.env import CoverageEnv
+
+    probe = make_env(config)
+    try:
+        world = probe.unwrapped
+        if not isinstance(world, CoverageEnv):
+            raise ValueError(f"a curriculum needs a lirl coverage env, got {config.env_id!r}")
+        return world.config
+    finally:
+        probe.close()
+
+
+def make_vector_env(config: RunConfig) -> gym.vector.SyncVectorEnv | gym.vector.AsyncVectorEnv:
+    """``n_envs`` training envs; a finished episode resets in the same step and hands its
     final observation over in ``info["final_obs"]`` (replay needs the true o_{t+1})."""
-    fns = [lambda: make_env(config) for _ in range(config.n_envs)]
+    fns = [lambda: make_training_env(config) for _ in range(config.n_envs)]
     mode = gym.vector.AutoresetMode.SAME_STEP
     if config.vectorization == "async":
         return gym.vector.AsyncVectorEnv(fns, autoreset_mode=mode)

@@ -33,29 +33,36 @@ from lirl.agents.factory import action_dim, make_agent, make_env, make_vector_en
 from lirl.agents.ppo import PPO, gae
 from lirl.agents.replay import ReplayBuffer, UniformSampler
 from lirl.agents.run_log import RunLog
+from lirl.world.curriculum import CurriculumProgress
 
 
 @dataclass
 class RunState:
-    """Counters and RNGs a resume must restore."""
+    """Counters, RNGs and curriculum stage a resume must restore."""
 
     step: int = 0
     episodes: int = 0
     rng: np.random.Generator = field(default_factory=np.random.default_rng)
+    curriculum: CurriculumProgress | None = None
 
     def state_dict(self) -> dict[str, Any]:
-        return {
+        state = {
             "step": self.step,
             "episodes": self.episodes,
             "numpy_rng": self.rng.bit_generator.state,
             "torch_rng": torch.get_rng_state(),
         }
+        if self.curriculum is not None:
+            state["curriculum"] = self.curriculum.state_dict()
+        return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.step = int(state["step"])
         self.episodes = int(state["episodes"])
         self.rng.bit_generator.state = state["numpy_rng"]
         torch.set_rng_state(state["torch_rng"])
+        if self.curriculum is not None:
+            self.curriculum.load_state_dict(state["curriculum"])
 
 
 @dataclass
@@ -96,7 +103,8 @@ def build_run(config: RunConfig, out_dir: Path, resume: bool = False) -> Run:
             )
     finally:
         env.close()
-    state = RunState(rng=np.random.default_rng(config.seed))
+    progress = None if config.curriculum is None else CurriculumProgress(config.curriculum)
+    state = RunState(rng=np.random.default_rng(config.seed), curriculum=progress)
     if checkpoint is not None:
         agent.load_state_dict(saved["agent"])
         state.load_state_dict(saved["run"])
@@ -178,15 +186,30 @@ class _EpisodeCsv:
 
 
 class _Episodes:
-    """Per-env running return; reports finished episodes to the log and CSV."""
+    """Per-env running return; reports finished episodes to the log and CSV, and
+    counts each toward the curriculum, moving every env to the next stage on promotion."""
 
-    def __init__(self, run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
-        self.run, self.log, self.csv = run, log, csv_out
+    def __init__(
+        self,
+        run: Run,
+        log: RunLog,
+        csv_out: _EpisodeCsv,
+        envs: gym.vector.SyncVectorEnv | gym.vector.AsyncVectorEnv,
+    ) -> None:
+        self.run, self.log, self.csv, self.envs = run, log, csv_out, envs
         self.returns = np.zeros(run.config.n_envs)
+        if run.state.curriculum is not None:
+            envs.call("set_stage", run.state.curriculum.stage)
 
-    def add(self, reward: np.ndarray, done: np.ndarray, infos: dict[str, Any]) -> None:
+    def add(
+        self, reward: np.ndarray, terminated: np.ndarray, done: np.ndarray, infos: dict[str, Any]
+    ) -> None:
         self.returns += reward
+        curriculum = self.run.state.curriculum
         for e in np.flatnonzero(done):
+            if curriculum is not None and curriculum.record(bool(terminated[e])):
+                self.envs.call("set_stage", curriculum.stage)
+                self.log.scalars({"stage": curriculum.stage}, self.run.state.step, "curriculum/")
             coverage = _final_info(infos, int(e)).get("coverage")
             cov = None if coverage is None else float(coverage)
             self.run.state.episodes += 1
@@ -269,7 +292,7 @@ def _off_policy(run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
     space = envs.single_action_space
     assert isinstance(space, gym.spaces.Box)
     sampler = UniformSampler(state.rng)
-    episodes = _Episodes(run, log, csv_out)
+    episodes = _Episodes(run, log, csv_out, envs)
     device = torch.device("cpu")
     try:
         obs, _ = envs.reset(seed=cfg.seed + state.step)
@@ -286,7 +309,7 @@ def _off_policy(run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
             obs = next_obs
             previous = state.step
             state.step += cfg.n_envs
-            episodes.add(reward, done, infos)
+            episodes.add(reward, terminated, done, infos)
             if state.step >= cfg.learning_starts and len(buffer) >= agent.batch_size:
                 rounds = _crossed(state.step, previous, cfg.update_every)
                 for _ in range(rounds * cfg.gradient_steps):
@@ -306,7 +329,7 @@ def _on_policy(run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
     envs = make_vector_env(cfg)
     space = envs.single_action_space
     assert isinstance(space, gym.spaces.Box)
-    episodes = _Episodes(run, log, csv_out)
+    episodes = _Episodes(run, log, csv_out, envs)
     T, n = pcfg.n_steps, cfg.n_envs
     try:
         obs, _ = envs.reset(seed=cfg.seed + state.step)
@@ -335,7 +358,7 @@ def _on_policy(run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
                 cols["next_value"].append(next_value)
                 obs = next_obs
                 state.step += n
-                episodes.add(reward, done, infos)
+                episodes.add(reward, terminated, done, infos)
             arr = {k: np.stack(v) for k, v in cols.items()}
             bootstrap = np.concatenate([arr["value"][1:], agent.predict_value(obs)[None]])
             not_done = 1.0 - arr["done"]

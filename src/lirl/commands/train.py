@@ -44,6 +44,18 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("--threads", type=int, default=1, help="torch threads")
     parser.add_argument("--map", type=Path, help="map PNG (uses lirl/MapFile-v0)")
     parser.add_argument("--meters-per-pixel", type=float, default=0.1)
+    parser.add_argument(
+        "--curriculum",
+        metavar="default|FILE",
+        help="train on a growing world distribution: 'default' (rooms, then the target's "
+        "random variants with the goal rising 0.90 -> 0.99) or a TOML/JSON curriculum file",
+    )
+    parser.add_argument(
+        "--curriculum-maps",
+        type=Path,
+        metavar="DIR",
+        help="with --curriculum default: add the train_*.png maps of DIR (rl-cpp) as a stage",
+    )
     parser.add_argument("--no-progress", action="store_true")
     parser.set_defaults(func=run)
 
@@ -72,6 +84,10 @@ def build_config(args: argparse.Namespace) -> Any:
         torch_threads=args.threads,
         progress=not args.no_progress,
     )
+    if args.curriculum is not None:
+        config = replace(config, curriculum=load_curriculum(config, args))
+    elif args.curriculum_maps is not None:
+        raise ValueError("--curriculum-maps needs --curriculum default")
     if args.learning_starts is not None:
         config = replace(config, learning_starts=args.learning_starts)
     if args.update_every is not None:
@@ -83,6 +99,27 @@ def build_config(args: argparse.Namespace) -> Any:
             ddpg=replace(config.ddpg, batch_size=args.batch_size),
         )
     return config
+
+
+def load_curriculum(config: Any, args: argparse.Namespace) -> Any:
+    """The default curriculum for the run's world, or one read from a TOML or JSON file."""
+    import json
+    import tomllib
+
+    from lirl.agents.factory import world_config
+    from lirl.world.curriculum import CurriculumConfig, default_curriculum
+
+    if args.curriculum == "default":
+        return default_curriculum(world_config(config), args.curriculum_maps)
+    path = Path(args.curriculum)
+    if not path.is_file():
+        raise ValueError(f"--curriculum: {str(path)!r} is neither 'default' nor a file")
+    text = path.read_text()
+    try:
+        data = tomllib.loads(text) if path.suffix == ".toml" else json.loads(text)
+    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f"--curriculum {str(path)!r}: {error}") from None
+    return CurriculumConfig.from_dict(data)
 
 
 def run(args: argparse.Namespace) -> int:

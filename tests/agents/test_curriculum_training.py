@@ -1,0 +1,72 @@
+"""Training on a curriculum advances its stages, saves the stage and resumes it."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from lirl.agents.checkpoint import latest_checkpoint, load_checkpoint
+from lirl.agents.config import EncoderConfig, RunConfig, SACConfig, config_from_dict
+from lirl.agents.training import build_run, train
+from lirl.cli import main
+from lirl.world.curriculum import CurriculumConfig, Stage
+from lirl.world.rooms import RoomSpec
+
+# A goal this low ends every episode within a few steps, so each one is a success.
+EASY = RoomSpec(16.0, 18.0)
+CURRICULUM = CurriculumConfig(
+    (
+        Stage("first", goal_coverage=0.02, rooms=EASY),
+        Stage("second", goal_coverage=0.03, rooms=EASY),
+        Stage("third", goal_coverage=0.04, rooms=EASY),
+    ),
+    window=2,
+    promote_at=1.0,
+)
+
+
+def _config(**overrides: object) -> RunConfig:
+    base = RunConfig(
+        agent="sac",
+        env_id="lirl/Office-v0",
+        total_steps=60,
+        n_envs=2,
+        buffer_capacity=200,
+        learning_starts=10_000,  # no updates: this checks the worlds, not learning
+        checkpoint_every=30,
+        eval_episodes=0,
+        progress=False,
+        encoder=EncoderConfig(conv_channels=12, conv_layers=1, lidar_hidden=16, feature_dim=16),
+        sac=SACConfig(batch_size=8, hidden=(16,)),
+        curriculum=CURRICULUM,
+    )
+    return replace(base, **overrides)  # type: ignore[arg-type]
+
+
+def test_stages_advance_and_the_stage_is_saved_and_resumed(tmp_path: Path) -> None:
+    run = train(_config(total_steps=30), tmp_path)
+    assert run.state.curriculum is not None
+    reached = run.state.curriculum.stage
+    assert reached >= 1
+    saved, _ = load_checkpoint(latest_checkpoint(tmp_path))
+    assert saved["run"]["curriculum"]["stage"] == reached
+    assert config_from_dict(saved["config"]).curriculum == CURRICULUM
+    resumed = build_run(_config(total_steps=60), tmp_path, resume=True)
+    assert resumed.state.curriculum is not None
+    assert resumed.state.curriculum.stage == reached
+    train(_config(total_steps=60), tmp_path, resume=True)
+
+
+def test_cli_default_curriculum_and_a_bad_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bad = tmp_path / "c.toml"
+    bad.write_text('[[stages]]\nname = "x"\nrooms = {min_side = 2.0}\n')
+    code = main(["train", "--curriculum", str(bad), "--steps", "10", "--out", str(tmp_path / "r")])
+    assert code == 2
+    assert "min_side" in capsys.readouterr().err
+    code = main(["train", "--curriculum-maps", str(tmp_path), "--steps", "10"])
+    assert code == 2
+    assert "--curriculum-maps needs --curriculum default" in capsys.readouterr().err
