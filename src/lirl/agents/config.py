@@ -84,6 +84,7 @@ class SACConfig:
     q_target: QTarget = "twin_q"
     log_std_bounds: tuple[float, float] = (-20.0, 2.0)
     grad_clip: float | None = None
+    critic_layer_norm: bool = False  # RLPD's LayerNorm critics, for prior data
 
     def __post_init__(self) -> None:
         _positive("sac.learning_rate", self.learning_rate)
@@ -165,6 +166,33 @@ class PPOConfig:
 
 
 @dataclass(frozen=True)
+class PriorDataConfig:
+    """Which planner to record, for how many episodes, and its share of each batch."""
+
+    planner: str = "ba-star"
+    episodes: int = 10
+    share: float = 0.5
+    capacity: int = 100_000
+    seed: int = 50_000  # episode seeds seed, seed+1, …: apart from the eval seeds (10,000+)
+
+    def __post_init__(self) -> None:
+        from lirl.evaluation.controllers import PLANNERS
+
+        if self.planner not in PLANNERS:
+            raise ValueError(
+                f"prior_data.planner must be one of {sorted(PLANNERS)}, got {self.planner!r}"
+            )
+        if not isinstance(self.episodes, int) or self.episodes < 1:
+            raise ValueError(
+                f"prior_data.episodes must be a positive integer, got {self.episodes!r}"
+            )
+        if not 0.0 < self.share < 1.0:
+            raise ValueError(f"prior_data.share must be in (0, 1), got {self.share!r}")
+        if not isinstance(self.capacity, int) or self.capacity < 2:
+            raise ValueError(f"prior_data.capacity must be an integer >= 2, got {self.capacity!r}")
+
+
+@dataclass(frozen=True)
 class RunConfig:
     """One training run: which agent, where, how long, and how often to log and save."""
 
@@ -191,6 +219,7 @@ class RunConfig:
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
     curriculum: CurriculumConfig | None = None  # training worlds; evaluation stays on env_id
+    prior_data: PriorDataConfig | None = None  # planner episodes mixed into every batch
 
     def __post_init__(self) -> None:
         _require(self.agent in ("sac", "ddpg", "ppo"), f"agent must be sac|ddpg|ppo: {self.agent}")
@@ -214,6 +243,10 @@ class RunConfig:
         _positive_int("keep_checkpoints", self.keep_checkpoints)
         _positive_int("log_every", self.log_every)
         _positive_int("torch_threads", self.torch_threads)
+        _require(
+            self.prior_data is None or self.agent != "ppo",
+            "prior data feeds an off-policy replay: use it with sac or ddpg, not ppo",
+        )
 
 
 def config_to_dict(config: RunConfig) -> dict[str, Any]:
@@ -249,4 +282,6 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
     top["env_kwargs"] = dict(top.get("env_kwargs", {}))
     if top.get("curriculum") is not None:
         top["curriculum"] = CurriculumConfig.from_dict(top["curriculum"])
+    if top.get("prior_data") is not None:
+        top["prior_data"] = _build(PriorDataConfig, dict(top["prior_data"]))
     return _build(RunConfig, {**top, **nested})

@@ -26,12 +26,24 @@ def mlp(sizes: tuple[int, ...] | list[int], *, last_activation: bool = False) ->
 
 
 class EnsembleQ(nn.Module):
-    """``members`` independent Q(s, a) MLPs evaluated together; returns (members, B)."""
+    """``members`` independent Q(s, a) MLPs evaluated together; returns (members, B).
 
-    def __init__(self, feature_dim: int, action_dim: int, hidden: tuple[int, ...], members: int):
+    ``layer_norm`` normalises every hidden layer (per member, no affine: RLPD,
+    Ball et al. 2023), which keeps Q bounded on actions the data never took.
+    """
+
+    def __init__(
+        self,
+        feature_dim: int,
+        action_dim: int,
+        hidden: tuple[int, ...],
+        members: int,
+        layer_norm: bool = False,
+    ):
         super().__init__()
         sizes = [feature_dim + action_dim, *hidden, 1]
         self.members = members
+        self.layer_norm = layer_norm
         self.weights = nn.ParameterList()
         self.biases = nn.ParameterList()
         for a, b in zip(sizes[:-1], sizes[1:], strict=True):
@@ -54,6 +66,8 @@ class EnsembleQ(nn.Module):
         h = (x @ w0.permute(1, 0, 2).reshape(x.shape[1], -1)).view(x.shape[0], self.members, -1)
         h = h.transpose(0, 1) + b0
         for i in range(1, n):
+            if self.layer_norm:
+                h = F.layer_norm(h, h.shape[-1:])
             h = torch.baddbmm(bs[i], F.relu(h), ws[i])
         return h.squeeze(-1)
 

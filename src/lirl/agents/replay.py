@@ -225,3 +225,33 @@ class UniformSampler:
             slot_parts.append(slot[keep][:need])
             need -= len(env_parts[-1])
         return buffer.gather(np.concatenate(env_parts), np.concatenate(slot_parts), device)
+
+
+def concat_batches(parts: list[Batch]) -> Batch:
+    """One batch from several (prior and online data, real and imagined transitions).
+
+    ``env_index`` / ``slot`` keep each row's place in *its own* buffer, so a
+    mixed batch is for the plain SAC update; weights and discounts must be set
+    on all parts or on none.
+    """
+
+    def cat(values: list[Any]) -> Any:
+        if isinstance(values[0], dict):
+            return {k: torch.cat([v[k] for v in values]) for k in values[0]}
+        return torch.cat(values)
+
+    for name in ("weight", "discount"):
+        present = [getattr(p, name) is not None for p in parts]
+        if any(present) and not all(present):
+            raise ValueError(f"concat_batches: {name} is set on some parts only")
+    return Batch(
+        obs=cat([p.obs for p in parts]),
+        action=cat([p.action for p in parts]),
+        reward=cat([p.reward for p in parts]),
+        next_obs=cat([p.next_obs for p in parts]),
+        terminated=cat([p.terminated for p in parts]),
+        env_index=np.concatenate([p.env_index for p in parts]),
+        slot=np.concatenate([p.slot for p in parts]),
+        weight=None if parts[0].weight is None else cat([p.weight for p in parts]),
+        discount=None if parts[0].discount is None else cat([p.discount for p in parts]),
+    )

@@ -56,7 +56,9 @@ class SAC:
         self.encoder = make_encoder(observation_space, encoder_config or EncoderConfig())
         feat = int(self.encoder.feature_dim)
         self.actor = TanhGaussianActor(feat, action_dim, cfg.hidden, cfg.log_std_bounds)
-        self.critic = EnsembleQ(feat, action_dim, cfg.hidden, members=2)
+        self.critic = EnsembleQ(
+            feat, action_dim, cfg.hidden, members=2, layer_norm=cfg.critic_layer_norm
+        )
         self.value = ValueHead(feat, cfg.hidden)
         self.online = nn.ModuleDict({"encoder": self.encoder, "critic": self.critic})
         self.online.add_module("value", self.value)

@@ -29,9 +29,16 @@ from lirl.agents.config import RunConfig, config_from_dict, config_to_dict
 from lirl.agents.controller import PolicyController, scale_action
 from lirl.agents.errors import DivergenceError
 from lirl.agents.evaluate import run_episodes
-from lirl.agents.factory import action_dim, make_agent, make_env, make_vector_env
+from lirl.agents.factory import (
+    action_dim,
+    make_agent,
+    make_env,
+    make_training_env,
+    make_vector_env,
+)
 from lirl.agents.ppo import PPO, gae
-from lirl.agents.replay import ReplayBuffer, UniformSampler
+from lirl.agents.prior_data import PriorMixSampler, record_planner
+from lirl.agents.replay import ReplayBuffer, Sampler, UniformSampler
 from lirl.agents.run_log import RunLog
 from lirl.world.curriculum import CurriculumProgress
 
@@ -74,6 +81,7 @@ class Run:
     agent: Any
     state: RunState
     buffer: ReplayBuffer | None
+    prior: ReplayBuffer | None = None  # planner transitions (RunConfig.prior_data)
     last_checkpoint: Path | None = None
     last_metrics: dict[str, float] = field(default_factory=dict)
 
@@ -112,9 +120,17 @@ def build_run(config: RunConfig, out_dir: Path, resume: bool = False) -> Run:
             if arrays is None:
                 raise ValueError(f"{checkpoint}: has no replay buffer to resume from")
             buffer.load_state_arrays(arrays)
+    prior = None
+    if config.prior_data is not None:
+        # Recorded again on resume: a pure function of the config, cheaper than storing it.
+        env = make_training_env(config)
+        try:
+            prior = record_planner(env, config.prior_data, action_dim(env.action_space))
+        finally:
+            env.close()
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "config.json").write_text(json.dumps(config_to_dict(config), indent=1))
-    return Run(config, out_dir, agent, state, buffer, last_checkpoint=checkpoint)
+    return Run(config, out_dir, agent, state, buffer, prior, last_checkpoint=checkpoint)
 
 
 def save(run: Run) -> Path:
@@ -291,7 +307,9 @@ def _off_policy(run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
     envs = make_vector_env(cfg)
     space = envs.single_action_space
     assert isinstance(space, gym.spaces.Box)
-    sampler = UniformSampler(state.rng)
+    sampler: Sampler = UniformSampler(state.rng)
+    if run.prior is not None and run.config.prior_data is not None:
+        sampler = PriorMixSampler(sampler, run.prior, run.config.prior_data.share, state.rng)
     episodes = _Episodes(run, log, csv_out, envs)
     device = torch.device("cpu")
     try:

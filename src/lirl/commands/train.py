@@ -56,6 +56,16 @@ def add_parser(subparsers: Any) -> None:
         metavar="DIR",
         help="with --curriculum default: add the train_*.png maps of DIR (rl-cpp) as a stage",
     )
+    parser.add_argument(
+        "--prior-data",
+        metavar="PLANNER",
+        help="record this planner's episodes (spiral-stc, ba-star, frontier) and mix them "
+        "into every SAC/DDPG batch (RLPD); LayerNorm critics come with it",
+    )
+    parser.add_argument("--prior-episodes", type=int, default=10, help="planner episodes")
+    parser.add_argument(
+        "--prior-share", type=float, default=0.5, help="share of each batch from the planner"
+    )
     parser.add_argument("--no-progress", action="store_true")
     parser.set_defaults(func=run)
 
@@ -88,6 +98,11 @@ def build_config(args: argparse.Namespace) -> Any:
         config = replace(config, curriculum=load_curriculum(config, args))
     elif args.curriculum_maps is not None:
         raise ValueError("--curriculum-maps needs --curriculum default")
+    if args.prior_data is not None:
+        from lirl.agents.config import PriorDataConfig
+
+        prior = PriorDataConfig(args.prior_data, args.prior_episodes, args.prior_share)
+        config = replace(config, prior_data=prior, sac=replace(config.sac, critic_layer_norm=True))
     if args.learning_starts is not None:
         config = replace(config, learning_starts=args.learning_starts)
     if args.update_every is not None:

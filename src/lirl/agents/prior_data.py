@@ -1,0 +1,92 @@
+"""Prior data from the classical planners (issue 10 §4; RLPD, Ball et al. 2023).
+
+The planners already cover 99 % of a map, so their episodes are
+transitions a learner can use from the first update. :func:`record_planner`
+drives a planner through the run's own training env and stores what it did
+exactly as the learner would: the normalized (v/v_max, ω/ω_max) the driver
+commanded, the env's reward and observations. :class:`PriorMixSampler` then
+builds each batch symmetrically, ``share`` from the prior buffer and the rest
+from online replay (RLPD's 50/50), so the reward and the critic decide what
+of the planner's behaviour is worth keeping — behaviour cloning alone left
+the planner's state distribution at once (1.4–1.6 % office coverage, issue 10).
+RLPD pairs this with LayerNorm in the critics (``SACConfig.critic_layer_norm``),
+which bounds Q on actions the prior data never took.
+
+The recording is a pure function of the config and seed, so a resumed run
+records it again instead of storing it in every checkpoint.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+
+from lirl.agents.config import PriorDataConfig
+from lirl.agents.replay import Batch, ReplayBuffer, Sampler, UniformSampler, concat_batches
+
+
+def record_planner(
+    env: Any, config: PriorDataConfig, action_dim: int, max_steps_per_episode: int | None = None
+) -> ReplayBuffer:
+    """Drive ``config.planner`` through ``config.episodes`` episodes of ``env`` into a buffer.
+
+    An episode ends as the env says, or when the planner reports it has
+    nothing left to do (a truncation: the state is not terminal).
+    """
+    from lirl.evaluation.controllers import make_controller
+
+    buffer = ReplayBuffer(env.observation_space, action_dim, config.capacity, n_envs=1)
+    for episode in range(config.episodes):
+        seed = config.seed + episode
+        controller = make_controller(config.planner, seed=seed)
+        obs, info = env.reset(seed=seed)
+        controller.reset(env.unwrapped)  # planners read the robot's knowledge on .world
+        steps = 0
+        while True:
+            action = np.clip(np.asarray(controller.act(obs, info), dtype=np.float32), -1.0, 1.0)
+            next_obs, reward, terminated, truncated, info = env.step(action)
+            steps += 1
+            done = (
+                terminated
+                or truncated
+                or getattr(controller, "done", False)
+                or (max_steps_per_episode is not None and steps >= max_steps_per_episode)
+            )
+            buffer.add(
+                _batched(obs),
+                action[None],
+                np.asarray([reward], dtype=np.float32),
+                _batched(next_obs),
+                np.asarray([terminated]),
+                np.asarray([done]),
+            )
+            obs = next_obs
+            if done:
+                break
+    return buffer
+
+
+def _batched(obs: Any) -> Any:
+    if isinstance(obs, dict):
+        return {k: np.asarray(v)[None] for k, v in obs.items()}
+    return np.asarray(obs)[None]
+
+
+class PriorMixSampler:
+    """RLPD's symmetric sampling: ``share`` of each batch from the prior buffer, the rest online."""
+
+    def __init__(
+        self, online: Sampler, prior: ReplayBuffer, share: float, rng: np.random.Generator
+    ) -> None:
+        self.online, self.prior, self.share = online, prior, share
+        self.uniform = UniformSampler(rng)
+
+    def prior_count(self, batch_size: int) -> int:
+        return min(max(round(self.share * batch_size), 1), batch_size - 1)
+
+    def sample(self, buffer: ReplayBuffer, batch_size: int, device: torch.device) -> Batch:
+        k = self.prior_count(batch_size)
+        online = self.online.sample(buffer, batch_size - k, device)
+        return concat_batches([online, self.uniform.sample(self.prior, k, device)])

@@ -1,0 +1,113 @@
+"""Planner episodes are stored as the env executed them and fill exactly their share of a batch."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+from lirl.agents.config import EncoderConfig, PriorDataConfig, RunConfig, SACConfig
+from lirl.agents.prior_data import PriorMixSampler, record_planner
+from lirl.agents.replay import ReplayBuffer, UniformSampler, concat_batches
+from lirl.agents.sac import SAC
+from lirl.agents.training import train
+from lirl.cli import main
+from lirl.world.config import EnvConfig
+from lirl.world.env import CoverageEnv
+
+CPU = torch.device("cpu")
+
+
+def _room(tmp_path: Path) -> EnvConfig:
+    grid = np.zeros((48, 64), dtype=np.uint8)
+    grid[0, :] = grid[-1, :] = grid[:, 0] = grid[:, -1] = 1
+    grid[20:28, 30:36] = 1
+    np.save(tmp_path / "room.npy", grid)
+    return EnvConfig.from_map_file(tmp_path / "room.npy", 0.075)
+
+
+def test_recorded_actions_replay_to_the_recorded_observations(tmp_path: Path) -> None:
+    env = CoverageEnv(_room(tmp_path))
+    config = PriorDataConfig("ba-star", episodes=1, capacity=5_000)
+    buffer = record_planner(env, config, action_dim=2)
+    steps = int(buffer.valid[0].sum())
+    assert steps > 20
+    actions = buffer.action[0, :steps]
+    assert np.all(np.abs(actions) <= 1.0) and np.abs(actions).max() > 0.5
+    # The commanded, normalized actions drive a fresh env through the same observations.
+    replay = CoverageEnv(_room(tmp_path))
+    obs, _ = replay.reset(seed=config.seed)
+    for t in range(steps):
+        np.testing.assert_array_equal(obs["maps"], buffer.obs["maps"][0, t])
+        obs, *_ = replay.step(actions[t])
+
+
+def _filled(reward: float, n: int = 64) -> ReplayBuffer:
+    space = gym.spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
+    buffer = ReplayBuffer(space, 2, capacity=n + 2, n_envs=1)
+    for _ in range(n):
+        obs = np.zeros((1, 3), dtype=np.float32)
+        buffer.add(obs, np.zeros((1, 2)), np.asarray([reward]), obs, np.zeros(1), np.zeros(1))
+    return buffer
+
+
+@pytest.mark.parametrize(("share", "batch", "expected"), [(0.5, 32, 16), (0.25, 30, 8)])
+def test_a_mixed_batch_holds_exactly_the_prior_share(
+    share: float, batch: int, expected: int
+) -> None:
+    rng = np.random.default_rng(0)
+    sampler = PriorMixSampler(UniformSampler(rng), _filled(1.0), share, rng)
+    drawn = sampler.sample(_filled(0.0), batch, CPU)
+    assert len(drawn) == batch
+    assert int(drawn.reward.sum()) == expected
+
+
+def test_concat_refuses_weights_on_some_parts_only() -> None:
+    rng = np.random.default_rng(0)
+    a = UniformSampler(rng).sample(_filled(0.0), 4, CPU)
+    b = UniformSampler(rng).sample(_filled(1.0), 4, CPU)
+    a.weight = torch.ones(4)
+    with pytest.raises(ValueError, match="weight is set on some parts only"):
+        concat_batches([a, b])
+
+
+def test_layer_norm_reaches_the_critics() -> None:
+    space = gym.spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
+    plain = SAC(space, 2, SACConfig(hidden=(8, 8)))
+    normed = SAC(space, 2, SACConfig(hidden=(8, 8), critic_layer_norm=True))
+    normed.critic.load_state_dict(plain.critic.state_dict())
+    x, a = torch.randn(5, 3) * 10, torch.rand(5, 2)
+    assert normed.critic.layer_norm and not plain.critic.layer_norm
+    assert not torch.allclose(normed.critic(x, a), plain.critic(x, a))
+
+
+def test_training_with_prior_data_runs_and_refuses_ppo(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    world = _room(tmp_path)
+    config = RunConfig(
+        agent="sac",
+        env_id="lirl/MapFile-v0",
+        env_kwargs={"map_path": world.map_path, "meters_per_pixel": 0.075},
+        total_steps=40,
+        n_envs=1,
+        buffer_capacity=200,
+        learning_starts=20,
+        eval_episodes=0,
+        progress=False,
+        encoder=EncoderConfig(conv_channels=12, conv_layers=1, lidar_hidden=16, feature_dim=16),
+        sac=SACConfig(batch_size=8, hidden=(16,), critic_layer_norm=True),
+        prior_data=PriorDataConfig("ba-star", episodes=1, capacity=3_000),
+    )
+    run = train(config, tmp_path / "run")
+    assert run.prior is not None and len(run.prior) > 20
+    assert run.state.step == 40
+    code = main(["train", "--agent", "ppo", "--prior-data", "ba-star", "--steps", "10"])
+    assert code == 2
+    assert "not ppo" in capsys.readouterr().err
+    code = main(["train", "--prior-data", "dijkstra", "--steps", "10"])
+    assert code == 2
+    assert "prior_data.planner must be one of" in capsys.readouterr().err
