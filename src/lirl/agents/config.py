@@ -176,12 +176,7 @@ class PriorDataConfig:
     seed: int = 50_000  # episode seeds seed, seed+1, …: apart from the eval seeds (10,000+)
 
     def __post_init__(self) -> None:
-        from lirl.evaluation.controllers import PLANNERS
-
-        if self.planner not in PLANNERS:
-            raise ValueError(
-                f"prior_data.planner must be one of {sorted(PLANNERS)}, got {self.planner!r}"
-            )
+        _planner("prior_data.planner", self.planner)
         if not isinstance(self.episodes, int) or self.episodes < 1:
             raise ValueError(
                 f"prior_data.episodes must be a positive integer, got {self.episodes!r}"
@@ -190,6 +185,40 @@ class PriorDataConfig:
             raise ValueError(f"prior_data.share must be in (0, 1), got {self.share!r}")
         if not isinstance(self.capacity, int) or self.capacity < 2:
             raise ValueError(f"prior_data.capacity must be an integer >= 2, got {self.capacity!r}")
+
+
+@dataclass(frozen=True)
+class DaggerConfig:
+    """DAgger warm start of the SAC actor with a planner as oracle (:mod:`lirl.agents.dagger`)."""
+
+    expert: str = "ba-star"
+    iterations: int = 8
+    episodes_per_iteration: int = 2
+    updates_per_iteration: int = 500
+    batch_size: int = 128
+    expert_decay: float = 0.5  # β_i = expert_decay^i: the chance the expert's action is executed
+    learning_rate: float = 3e-4
+    capacity: int = 200_000
+    max_episode_steps: int | None = None
+    seed: int = 60_000  # episode seeds: apart from eval (10,000+) and prior data (50,000+)
+
+    def __post_init__(self) -> None:
+        _planner("dagger.expert", self.expert)
+        _positive_int("dagger.iterations", self.iterations)
+        _positive_int("dagger.episodes_per_iteration", self.episodes_per_iteration)
+        _positive_int("dagger.updates_per_iteration", self.updates_per_iteration)
+        _positive_int("dagger.batch_size", self.batch_size)
+        _unit("dagger.expert_decay", self.expert_decay)
+        _positive("dagger.learning_rate", self.learning_rate)
+        _positive_int("dagger.capacity", self.capacity)
+        if self.max_episode_steps is not None:
+            _positive_int("dagger.max_episode_steps", self.max_episode_steps)
+
+
+def _planner(name: str, value: str) -> None:
+    from lirl.evaluation.controllers import PLANNERS
+
+    _require(value in PLANNERS, f"{name} must be one of {sorted(PLANNERS)}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -220,6 +249,7 @@ class RunConfig:
     ppo: PPOConfig = field(default_factory=PPOConfig)
     curriculum: CurriculumConfig | None = None  # training worlds; evaluation stays on env_id
     prior_data: PriorDataConfig | None = None  # planner episodes mixed into every batch
+    warm_start: DaggerConfig | None = None  # DAgger-trained actor before the SAC loop
 
     def __post_init__(self) -> None:
         _require(self.agent in ("sac", "ddpg", "ppo"), f"agent must be sac|ddpg|ppo: {self.agent}")
@@ -246,6 +276,10 @@ class RunConfig:
         _require(
             self.prior_data is None or self.agent != "ppo",
             "prior data feeds an off-policy replay: use it with sac or ddpg, not ppo",
+        )
+        _require(
+            self.warm_start is None or self.agent == "sac",
+            f"the DAgger warm start trains a SAC actor: use it with sac, not {self.agent}",
         )
 
 
@@ -284,4 +318,6 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
         top["curriculum"] = CurriculumConfig.from_dict(top["curriculum"])
     if top.get("prior_data") is not None:
         top["prior_data"] = _build(PriorDataConfig, dict(top["prior_data"]))
+    if top.get("warm_start") is not None:
+        top["warm_start"] = _build(DaggerConfig, dict(top["warm_start"]))
     return _build(RunConfig, {**top, **nested})

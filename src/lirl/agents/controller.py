@@ -38,12 +38,13 @@ class PolicyController:
 
     def act(self, observation: Any, info: dict[str, Any] | None = None) -> np.ndarray:
         del info
-        batched = _batch(observation)
+        batched = batch_of_one(observation)
         action = self.agent.act(batched, deterministic=self.deterministic)[0]
         return scale_action(action, self.action_space)
 
 
-def _batch(observation: Any) -> Any:
+def batch_of_one(observation: Any) -> Any:
+    """One observation as a batch of one, the shape agents act on."""
     if isinstance(observation, dict):
         return {k: np.asarray(v)[None] for k, v in observation.items()}
     return np.asarray(observation)[None]

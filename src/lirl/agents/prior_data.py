@@ -24,6 +24,7 @@ import numpy as np
 import torch
 
 from lirl.agents.config import PriorDataConfig
+from lirl.agents.controller import batch_of_one
 from lirl.agents.replay import Batch, ReplayBuffer, Sampler, UniformSampler, concat_batches
 
 
@@ -55,10 +56,10 @@ def record_planner(
                 or (max_steps_per_episode is not None and steps >= max_steps_per_episode)
             )
             buffer.add(
-                _batched(obs),
+                batch_of_one(obs),
                 action[None],
                 np.asarray([reward], dtype=np.float32),
-                _batched(next_obs),
+                batch_of_one(next_obs),
                 np.asarray([terminated]),
                 np.asarray([done]),
             )
@@ -66,12 +67,6 @@ def record_planner(
             if done:
                 break
     return buffer
-
-
-def _batched(obs: Any) -> Any:
-    if isinstance(obs, dict):
-        return {k: np.asarray(v)[None] for k, v in obs.items()}
-    return np.asarray(obs)[None]
 
 
 class PriorMixSampler:

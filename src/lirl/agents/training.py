@@ -25,8 +25,9 @@ import numpy as np
 import torch
 
 from lirl.agents.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
-from lirl.agents.config import RunConfig, config_from_dict, config_to_dict
+from lirl.agents.config import DaggerConfig, RunConfig, config_from_dict, config_to_dict
 from lirl.agents.controller import PolicyController, scale_action
+from lirl.agents.dagger import run_dagger
 from lirl.agents.errors import DivergenceError
 from lirl.agents.evaluate import run_episodes
 from lirl.agents.factory import (
@@ -51,11 +52,13 @@ class RunState:
     episodes: int = 0
     rng: np.random.Generator = field(default_factory=np.random.default_rng)
     curriculum: CurriculumProgress | None = None
+    warm_steps: int = 0  # env steps the DAgger warm start took (0: not run yet)
 
     def state_dict(self) -> dict[str, Any]:
         state = {
             "step": self.step,
             "episodes": self.episodes,
+            "warm_steps": self.warm_steps,
             "numpy_rng": self.rng.bit_generator.state,
             "torch_rng": torch.get_rng_state(),
         }
@@ -66,6 +69,7 @@ class RunState:
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.step = int(state["step"])
         self.episodes = int(state["episodes"])
+        self.warm_steps = int(state.get("warm_steps", 0))
         self.rng.bit_generator.state = state["numpy_rng"]
         torch.set_rng_state(state["torch_rng"])
         if self.curriculum is not None:
@@ -156,6 +160,8 @@ def train(config: RunConfig, out_dir: Path, resume: bool = False) -> Run:
         _EpisodeCsv(run.out_dir / "episodes.csv") as episodes,
     ):
         try:
+            if cfg.warm_start is not None and run.state.warm_steps == 0:
+                _warm_start(run, log, cfg.warm_start)
             if cfg.agent == "ppo":
                 _on_policy(run, log, episodes)
             else:
@@ -169,6 +175,22 @@ def train(config: RunConfig, out_dir: Path, resume: bool = False) -> Run:
     if run.last_checkpoint is None or run.state.step > _step_of(run.last_checkpoint):
         save(run)
     return run
+
+
+def _warm_start(run: Run, log: RunLog, config: DaggerConfig) -> None:
+    """Train the actor by DAgger (a killed warm start runs again), then checkpoint."""
+    env = make_training_env(run.config)
+    try:
+        run.state.warm_steps = run_dagger(
+            run.agent,
+            env,
+            config,
+            run.state.rng,
+            lambda metrics, steps: log.scalars(metrics, steps, prefix="dagger/"),
+        )
+    finally:
+        env.close()
+    save(run)
 
 
 def _step_of(path: Path) -> int:

@@ -66,6 +66,17 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument(
         "--prior-share", type=float, default=0.5, help="share of each batch from the planner"
     )
+    parser.add_argument(
+        "--dagger",
+        metavar="PLANNER",
+        help="warm-start the SAC actor by DAgger with this planner as oracle before SAC",
+    )
+    parser.add_argument("--dagger-iterations", type=int, default=8)
+    parser.add_argument("--dagger-episodes", type=int, default=2, help="episodes per iteration")
+    parser.add_argument("--dagger-updates", type=int, default=500, help="updates per iteration")
+    parser.add_argument(
+        "--dagger-max-steps", type=int, help="cap on the steps of one DAgger episode"
+    )
     parser.add_argument("--no-progress", action="store_true")
     parser.set_defaults(func=run)
 
@@ -103,6 +114,17 @@ def build_config(args: argparse.Namespace) -> Any:
 
         prior = PriorDataConfig(args.prior_data, args.prior_episodes, args.prior_share)
         config = replace(config, prior_data=prior, sac=replace(config.sac, critic_layer_norm=True))
+    if args.dagger is not None:
+        from lirl.agents.config import DaggerConfig
+
+        dagger = DaggerConfig(
+            expert=args.dagger,
+            iterations=args.dagger_iterations,
+            episodes_per_iteration=args.dagger_episodes,
+            updates_per_iteration=args.dagger_updates,
+            max_episode_steps=args.dagger_max_steps,
+        )
+        config = replace(config, warm_start=dagger)
     if args.learning_starts is not None:
         config = replace(config, learning_starts=args.learning_starts)
     if args.update_every is not None:

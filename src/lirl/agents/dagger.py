@@ -1,0 +1,120 @@
+"""DAgger with a classical planner as the oracle: a warm start for the actor (issue 10 §4).
+
+Behaviour cloning of recorded planner episodes fails in closed loop: the
+policy leaves the planner's state distribution at once and has never seen a
+recovery (1.4–1.6 % office coverage, issue 10). DAgger (Ross et al. 2011)
+fixes exactly that: the planner *labels the learner's own states*. Each
+iteration i
+
+1. rolls out episodes executing the planner's action with probability
+   β_i = ``expert_decay``^i and the learner's deterministic action otherwise,
+   while the planner keeps driving its own plan from the current pose and the
+   robot's current knowledge (so its label is what it would do *here*);
+2. adds every visited (o_t, a*_t) to one aggregate dataset;
+3. fits the SAC encoder and actor mean tanh(μ(E(o))) to a* by mean squared
+   error for ``updates_per_iteration`` minibatches.
+
+The result is an ordinary SAC agent, so evaluation, rendering and SAC
+fine-tuning take it as they take any checkpoint.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import torch
+from torch.nn import functional as F
+
+from lirl.agents.config import DaggerConfig
+from lirl.agents.controller import batch_of_one
+from lirl.agents.replay import ReplayBuffer, UniformSampler
+from lirl.agents.sac import SAC
+
+Report = Callable[[dict[str, float], int], None]
+
+
+def run_dagger(
+    agent: SAC, env: Any, config: DaggerConfig, rng: np.random.Generator, report: Report
+) -> int:
+    """Train ``agent``'s encoder and actor by DAgger on ``env``; returns the env steps taken.
+
+    ``report(metrics, env_steps)`` is called after every iteration.
+    """
+    from lirl.evaluation.controllers import make_controller
+
+    labels = ReplayBuffer(env.observation_space, agent.action_dim, config.capacity, n_envs=1)
+    sampler = UniformSampler(rng)
+    params = [*agent.encoder.parameters(), *agent.actor.parameters()]
+    optimizer = torch.optim.Adam(params, lr=config.learning_rate)
+    steps = 0
+    for iteration in range(config.iterations):
+        beta = config.expert_decay**iteration
+        coverages = []
+        for episode in range(config.episodes_per_iteration):
+            seed = config.seed + iteration * config.episodes_per_iteration + episode
+            expert = make_controller(config.expert, seed=seed)
+            coverage, taken = _rollout(agent, expert, env, labels, beta, seed, rng, config)
+            coverages.append(coverage)
+            steps += taken
+        losses = []
+        for _ in range(config.updates_per_iteration):
+            batch = sampler.sample(labels, config.batch_size, agent.device)
+            predicted = agent.actor.deterministic(agent.encoder(batch.obs))
+            loss = F.mse_loss(predicted, batch.action)
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            optimizer.step()
+            losses.append(loss.item())
+        report(
+            {
+                "expert_share": beta,
+                "coverage": float(np.mean(coverages)),
+                "loss": float(np.mean(losses)),
+                "labels": float(len(labels)),
+            },
+            steps,
+        )
+    return steps
+
+
+def _rollout(
+    agent: SAC,
+    expert: Any,
+    env: Any,
+    labels: ReplayBuffer,
+    beta: float,
+    seed: int,
+    rng: np.random.Generator,
+    config: DaggerConfig,
+) -> tuple[float, int]:
+    """One episode of the β-mixture; every state is stored with the expert's label."""
+    obs, info = env.reset(seed=seed)
+    expert.reset(env.unwrapped)
+    steps = 0
+    while True:
+        label = np.clip(np.asarray(expert.act(obs, info), dtype=np.float32), -1.0, 1.0)
+        if rng.random() < beta:
+            action = label
+        else:
+            action = agent.act(batch_of_one(obs), deterministic=True)[0]
+        next_obs, reward, terminated, truncated, info = env.step(action)
+        steps += 1
+        done = bool(
+            terminated
+            or truncated
+            or getattr(expert, "done", False)
+            or (config.max_episode_steps is not None and steps >= config.max_episode_steps)
+        )
+        labels.add(
+            batch_of_one(obs),
+            label[None],
+            np.asarray([reward], dtype=np.float32),
+            batch_of_one(next_obs),
+            np.asarray([terminated]),
+            np.asarray([done]),
+        )
+        obs = next_obs
+        if done:
+            return float(info["coverage"]), steps
