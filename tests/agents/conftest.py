@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -9,7 +11,9 @@ import numpy as np
 import pytest
 import torch
 
+from lirl.agents.config import EncoderConfig, RunConfig, SACConfig
 from lirl.agents.replay import Batch
+from lirl.world.config import EnvConfig
 
 MAP_SPACE = gym.spaces.Dict(
     {
@@ -69,3 +73,34 @@ def flat_batch(n: int = 4, obs_dim: int = 3, act_dim: int = 2, seed: int = 0) ->
         env_index=np.zeros(n, dtype=np.int64),
         slot=np.arange(n),
     )
+
+
+def walled_room(directory: Path, obstacle: bool = False) -> EnvConfig:
+    """A 3.6 × 4.8 m walled room file (with a box in it if asked), as a map-file world."""
+    grid = np.zeros((48, 64), dtype=np.uint8)
+    grid[0, :] = grid[-1, :] = grid[:, 0] = grid[:, -1] = 1
+    if obstacle:
+        grid[20:28, 30:36] = 1
+    np.save(directory / "room.npy", grid)
+    return EnvConfig.from_map_file(directory / "room.npy", 0.075)
+
+
+SMALL_ENCODER = EncoderConfig(conv_channels=12, conv_layers=1, lidar_hidden=16, feature_dim=16)
+
+
+def tiny_map_run(world: EnvConfig, **overrides: Any) -> RunConfig:
+    """A SAC run on ``world`` small enough for a unit test (no updates unless asked)."""
+    base = RunConfig(
+        agent="sac",
+        env_id="lirl/MapFile-v0",
+        env_kwargs={"map_path": world.map_path, "meters_per_pixel": world.meters_per_pixel},
+        total_steps=20,
+        n_envs=1,
+        buffer_capacity=200,
+        learning_starts=100,
+        eval_episodes=0,
+        progress=False,
+        encoder=SMALL_ENCODER,
+        sac=SACConfig(batch_size=8, hidden=(16,)),
+    )
+    return replace(base, **overrides)

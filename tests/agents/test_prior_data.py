@@ -9,28 +9,21 @@ import numpy as np
 import pytest
 import torch
 
-from lirl.agents.config import EncoderConfig, PriorDataConfig, RunConfig, SACConfig
+from lirl.agents.config import PriorDataConfig, SACConfig
 from lirl.agents.prior_data import PriorMixSampler, record_planner
 from lirl.agents.replay import ReplayBuffer, UniformSampler, concat_batches
 from lirl.agents.sac import SAC
 from lirl.agents.training import train
 from lirl.cli import main
-from lirl.world.config import EnvConfig
 from lirl.world.env import CoverageEnv
+
+from .conftest import tiny_map_run, walled_room
 
 CPU = torch.device("cpu")
 
 
-def _room(tmp_path: Path) -> EnvConfig:
-    grid = np.zeros((48, 64), dtype=np.uint8)
-    grid[0, :] = grid[-1, :] = grid[:, 0] = grid[:, -1] = 1
-    grid[20:28, 30:36] = 1
-    np.save(tmp_path / "room.npy", grid)
-    return EnvConfig.from_map_file(tmp_path / "room.npy", 0.075)
-
-
 def test_recorded_actions_replay_to_the_recorded_observations(tmp_path: Path) -> None:
-    env = CoverageEnv(_room(tmp_path))
+    env = CoverageEnv(walled_room(tmp_path, obstacle=True))
     config = PriorDataConfig("ba-star", episodes=1, capacity=5_000)
     buffer = record_planner(env, config, action_dim=2)
     steps = int(buffer.valid[0].sum())
@@ -38,7 +31,7 @@ def test_recorded_actions_replay_to_the_recorded_observations(tmp_path: Path) ->
     actions = buffer.action[0, :steps]
     assert np.all(np.abs(actions) <= 1.0) and np.abs(actions).max() > 0.5
     # The commanded, normalized actions drive a fresh env through the same observations.
-    replay = CoverageEnv(_room(tmp_path))
+    replay = CoverageEnv(walled_room(tmp_path, obstacle=True))
     obs, _ = replay.reset(seed=config.seed)
     for t in range(steps):
         np.testing.assert_array_equal(obs["maps"], buffer.obs["maps"][0, t])
@@ -87,18 +80,10 @@ def test_layer_norm_reaches_the_critics() -> None:
 def test_training_with_prior_data_runs_and_refuses_ppo(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    world = _room(tmp_path)
-    config = RunConfig(
-        agent="sac",
-        env_id="lirl/MapFile-v0",
-        env_kwargs={"map_path": world.map_path, "meters_per_pixel": 0.075},
+    config = tiny_map_run(
+        walled_room(tmp_path, obstacle=True),
         total_steps=40,
-        n_envs=1,
-        buffer_capacity=200,
         learning_starts=20,
-        eval_episodes=0,
-        progress=False,
-        encoder=EncoderConfig(conv_channels=12, conv_layers=1, lidar_hidden=16, feature_dim=16),
         sac=SACConfig(batch_size=8, hidden=(16,), critic_layer_norm=True),
         prior_data=PriorDataConfig("ba-star", episodes=1, capacity=3_000),
     )

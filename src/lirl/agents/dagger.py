@@ -29,6 +29,7 @@ from torch.nn import functional as F
 
 from lirl.agents.config import DaggerConfig
 from lirl.agents.controller import batch_of_one
+from lirl.agents.prior_data import label_episode
 from lirl.agents.replay import ReplayBuffer, UniformSampler
 from lirl.agents.sac import SAC
 
@@ -55,7 +56,15 @@ def run_dagger(
         for episode in range(config.episodes_per_iteration):
             seed = config.seed + iteration * config.episodes_per_iteration + episode
             expert = make_controller(config.expert, seed=seed)
-            coverage, taken = _rollout(agent, expert, env, labels, beta, seed, rng, config)
+
+            def execute(obs: Any, label: np.ndarray, beta: float = beta) -> np.ndarray:
+                if rng.random() < beta:
+                    return label
+                return agent.act(batch_of_one(obs), deterministic=True)[0]
+
+            coverage, taken = label_episode(
+                env, expert, labels, seed, execute, config.max_episode_steps
+            )
             coverages.append(coverage)
             steps += taken
         losses = []
@@ -77,44 +86,3 @@ def run_dagger(
             steps,
         )
     return steps
-
-
-def _rollout(
-    agent: SAC,
-    expert: Any,
-    env: Any,
-    labels: ReplayBuffer,
-    beta: float,
-    seed: int,
-    rng: np.random.Generator,
-    config: DaggerConfig,
-) -> tuple[float, int]:
-    """One episode of the β-mixture; every state is stored with the expert's label."""
-    obs, info = env.reset(seed=seed)
-    expert.reset(env.unwrapped)
-    steps = 0
-    while True:
-        label = np.clip(np.asarray(expert.act(obs, info), dtype=np.float32), -1.0, 1.0)
-        if rng.random() < beta:
-            action = label
-        else:
-            action = agent.act(batch_of_one(obs), deterministic=True)[0]
-        next_obs, reward, terminated, truncated, info = env.step(action)
-        steps += 1
-        done = bool(
-            terminated
-            or truncated
-            or getattr(expert, "done", False)
-            or (config.max_episode_steps is not None and steps >= config.max_episode_steps)
-        )
-        labels.add(
-            batch_of_one(obs),
-            label[None],
-            np.asarray([reward], dtype=np.float32),
-            batch_of_one(next_obs),
-            np.asarray([terminated]),
-            np.asarray([done]),
-        )
-        obs = next_obs
-        if done:
-            return float(info["coverage"]), steps

@@ -18,6 +18,7 @@ records it again instead of storing it in every checkpoint.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -31,42 +32,61 @@ from lirl.agents.replay import Batch, ReplayBuffer, Sampler, UniformSampler, con
 def record_planner(
     env: Any, config: PriorDataConfig, action_dim: int, max_steps_per_episode: int | None = None
 ) -> ReplayBuffer:
-    """Drive ``config.planner`` through ``config.episodes`` episodes of ``env`` into a buffer.
-
-    An episode ends as the env says, or when the planner reports it has
-    nothing left to do (a truncation: the state is not terminal).
-    """
+    """Drive ``config.planner`` through ``config.episodes`` episodes of ``env`` into a buffer."""
     from lirl.evaluation.controllers import make_controller
 
     buffer = ReplayBuffer(env.observation_space, action_dim, config.capacity, n_envs=1)
     for episode in range(config.episodes):
         seed = config.seed + episode
-        controller = make_controller(config.planner, seed=seed)
-        obs, info = env.reset(seed=seed)
-        controller.reset(env.unwrapped)  # planners read the robot's knowledge on .world
-        steps = 0
-        while True:
-            action = np.clip(np.asarray(controller.act(obs, info), dtype=np.float32), -1.0, 1.0)
-            next_obs, reward, terminated, truncated, info = env.step(action)
-            steps += 1
-            done = (
-                terminated
-                or truncated
-                or getattr(controller, "done", False)
-                or (max_steps_per_episode is not None and steps >= max_steps_per_episode)
-            )
-            buffer.add(
-                batch_of_one(obs),
-                action[None],
-                np.asarray([reward], dtype=np.float32),
-                batch_of_one(next_obs),
-                np.asarray([terminated]),
-                np.asarray([done]),
-            )
-            obs = next_obs
-            if done:
-                break
+        expert = make_controller(config.planner, seed=seed)
+        label_episode(env, expert, buffer, seed, lambda obs, label: label, max_steps_per_episode)
     return buffer
+
+
+Executor = Callable[[Any, np.ndarray], np.ndarray]
+
+
+def label_episode(
+    env: Any,
+    expert: Any,
+    buffer: ReplayBuffer,
+    seed: int,
+    execute: Executor,
+    max_steps: int | None = None,
+) -> tuple[float, int]:
+    """One episode in which ``execute(obs, label)`` picks the action and the expert labels it.
+
+    Every step is stored with the *expert's* action (for prior data the two
+    are the same; DAgger executes the learner's). The planner keeps driving
+    its own plan from the robot's pose and knowledge, so its label is what it
+    would do in the state actually reached. The episode ends as the env says,
+    or when the planner has nothing left to do (a truncation: not terminal).
+    Returns the final coverage and the steps taken.
+    """
+    obs, info = env.reset(seed=seed)
+    expert.reset(env.unwrapped)  # planners read the robot's knowledge on .world
+    steps = 0
+    while True:
+        label = np.clip(np.asarray(expert.act(obs, info), dtype=np.float32), -1.0, 1.0)
+        next_obs, reward, terminated, truncated, info = env.step(execute(obs, label))
+        steps += 1
+        done = bool(
+            terminated
+            or truncated
+            or getattr(expert, "done", False)
+            or (max_steps is not None and steps >= max_steps)
+        )
+        buffer.add(
+            batch_of_one(obs),
+            label[None],
+            np.asarray([reward], dtype=np.float32),
+            batch_of_one(next_obs),
+            np.asarray([terminated]),
+            np.asarray([done]),
+        )
+        obs = next_obs
+        if done:
+            return float(info["coverage"]), steps
 
 
 class PriorMixSampler:
