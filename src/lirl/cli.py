@@ -18,6 +18,7 @@ COMMAND_MODULES = (
     "lirl.commands.eval",
     "lirl.commands.render",
     "lirl.commands.plot",
+    "lirl.commands.models",
 )
 
 

@@ -26,15 +26,33 @@ def scale_action(action: np.ndarray, space: gym.spaces.Box) -> np.ndarray:
 
 
 class PolicyController:
-    """``reset(env)`` / ``act(observation, info)``: the evaluation harness's Controller."""
+    """``reset(env)`` / ``act(observation, info)``: the evaluation harness's Controller.
 
-    def __init__(self, agent: Agent, action_space: gym.spaces.Box, deterministic: bool = True):
+    Given the ``observation_space`` the policy was trained on, ``reset`` refuses
+    an env whose observations differ (another robot's lidar, another map size
+    of the egocentric maps) instead of failing inside the network.
+    """
+
+    def __init__(
+        self,
+        agent: Agent,
+        action_space: gym.spaces.Box,
+        deterministic: bool = True,
+        observation_space: gym.Space[Any] | None = None,
+    ):
         self.agent = agent
         self.action_space = action_space
         self.deterministic = deterministic
+        self.observation_space = observation_space
 
     def reset(self, env: Any) -> None:
-        del env  # a memoryless policy: nothing to reset
+        """A memoryless policy has nothing to reset; only the env's spaces are checked."""
+        theirs = getattr(env, "observation_space", None)
+        if self.observation_space is not None and theirs != self.observation_space:
+            raise ValueError(
+                f"the policy was trained on observations {self.observation_space}, "
+                f"but this env gives {theirs}"
+            )
 
     def act(self, observation: Any, info: dict[str, Any] | None = None) -> np.ndarray:
         del info

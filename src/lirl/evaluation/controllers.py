@@ -68,16 +68,22 @@ PLANNERS: dict[str, Callable[[int | None], Controller]] = {
 
 
 def make_controller(name_or_path: str, seed: int | None = None) -> Controller:
-    """A planner by name (``spiral-stc``, ``ba-star``, ``frontier``, ``random``) or a checkpoint."""
+    """A planner by name (``spiral-stc``, ``ba-star``, ``frontier``, ``random``), a shipped
+    model (``pretrained:NAME``, see ``lirl models``) or a checkpoint."""
     if name_or_path in PLANNERS:
         return PLANNERS[name_or_path](seed)
+    if name_or_path.startswith("pretrained:"):
+        from lirl.agents.pretrained import load_pretrained
+
+        return load_pretrained(name_or_path.removeprefix("pretrained:"))
     if Path(name_or_path).exists():
         from lirl.agents import load_policy_controller
 
         controller: Controller = load_policy_controller(name_or_path)
         return controller
     raise ValueError(
-        f"unknown agent {name_or_path!r}: choose one of {sorted(PLANNERS)} or a checkpoint path"
+        f"unknown agent {name_or_path!r}: choose one of {sorted(PLANNERS)}, "
+        "pretrained:NAME (see `lirl models`) or a checkpoint path"
     )
 
 

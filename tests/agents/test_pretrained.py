@@ -1,0 +1,81 @@
+"""Shipped models: exported weights load with weights_only, act like the run, and names resolve."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lirl.agents.controller import load_policy_controller
+from lirl.agents.pretrained import available_models, export_policy, load_pretrained
+from lirl.agents.training import train
+from lirl.cli import main
+from lirl.evaluation.controllers import make_controller
+from lirl.world.config import EnvConfig
+from lirl.world.env import CoverageEnv
+
+from .conftest import tiny_map_run, walled_room
+
+
+@pytest.fixture
+def exported(tmp_path: Path) -> tuple[Path, Path, EnvConfig]:
+    world = walled_room(tmp_path)
+    train(tiny_map_run(world, total_steps=10), tmp_path / "run")
+    models = tmp_path / "models"
+    export_policy(tmp_path / "run", "sac-room", {"description": "a test"}, models)
+    return tmp_path / "run", models, world
+
+
+def test_an_exported_policy_acts_as_its_run_does(exported: tuple[Path, Path, EnvConfig]) -> None:
+    run, models, world = exported
+    assert set(available_models(models)) == {"sac-room"}
+    assert (models / "sac-room.pt").stat().st_size < 10e6
+    shipped, original = load_pretrained("sac-room", models), load_policy_controller(run)
+    env = CoverageEnv(world)
+    obs, info = env.reset(seed=4)
+    shipped.reset(env)
+    for _ in range(5):
+        action = shipped.act(obs, info)
+        np.testing.assert_array_equal(action, original.act(obs, info))
+        obs, _, _, _, info = env.step(action)
+
+
+def test_names_and_tampering_give_clear_errors(exported: tuple[Path, Path, EnvConfig]) -> None:
+    _, models, _ = exported
+    with pytest.raises(ValueError, match="unknown pretrained model 'nope'; available: sac-room"):
+        load_pretrained("nope", models)
+    with (models / "sac-room.pt").open("ab") as f:
+        f.write(b"x")
+    with pytest.raises(ValueError, match="does not match the SHA-256"):
+        load_pretrained("sac-room", models)
+
+
+def test_a_policy_refuses_an_env_with_other_observations(
+    exported: tuple[Path, Path, EnvConfig],
+) -> None:
+    _, models, _ = exported
+    office = CoverageEnv(EnvConfig.for_scenario("office"))
+    office.reset(seed=0)
+    controller = load_pretrained("sac-room", models)
+    controller.observation_space = office.observation_space  # same: accepted
+    controller.reset(office)
+    other = EnvConfig.for_scenario("office")
+    other = EnvConfig.from_dict(
+        {**other.to_dict(), "lidar": {**other.to_dict()["lidar"], "observed_beams": 16}}
+    )
+    with pytest.raises(ValueError, match="the policy was trained on observations"):
+        controller.reset(CoverageEnv(other))
+
+
+def test_cli_lists_models_and_unknown_names_list_the_choices(
+    exported: tuple[Path, Path, EnvConfig], capsys: pytest.CaptureFixture[str]
+) -> None:
+    _, models, _ = exported
+    assert main(["models", "--dir", str(models)]) == 0
+    assert "pretrained:sac-room: a test" in capsys.readouterr().out
+    with pytest.raises(ValueError, match="available:"):
+        make_controller("pretrained:definitely-not-shipped")
+    card = json.loads((models / "sac-room.json").read_text())
+    assert card["agent"] == "sac" and len(card["sha256"]) == 64
