@@ -48,20 +48,26 @@ def write_csv(result: dict[str, Any], path: Path | str) -> Path:
 
 def plot_coverage_curves(result: dict[str, Any], path: Path | str) -> Path:
     """Coverage (%) against simulated minutes, one line per episode."""
+    episodes = {f"seed {e['seed']}": e for e in result["episodes"]}
+    return plot_episode_curves(episodes, str(result["config"]["agent"]), path)
+
+
+def plot_episode_curves(episodes: dict[str, dict[str, Any]], title: str, path: Path | str) -> Path:
+    """Coverage (%) against simulated minutes of labelled episodes, on one axes."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 4))
-    for e in result["episodes"]:
+    for label, e in episodes.items():
         t = [c[0] for c in e["curve"]]
         c = [100 * c[1] for c in e["curve"]]
-        ax.plot(t, c, label=f"seed {e['seed']}")
+        ax.plot(t, c, label=label)
     ax.axhline(95, color="grey", ls="--", lw=0.8)
     ax.set_xlabel("simulated time (min)")
     ax.set_ylabel("coverage (%)")
-    ax.set_title(str(result["config"]["agent"]))
+    ax.set_title(title)
     ax.legend(fontsize=7)
     return save_figure(fig, path)
 

@@ -1,0 +1,43 @@
+"""`lirl demo` runs the learned agent beside the planner and says which reached 95 % first."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from lirl.agents import pretrained
+from lirl.agents.training import train
+from lirl.cli import main
+
+from .conftest import tiny_map_run, walled_room
+
+
+def test_demo_puts_a_learned_agent_beside_the_planner(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    world = walled_room(tmp_path)
+    train(tiny_map_run(world, total_steps=10), tmp_path / "run")
+    out = tmp_path / "demo"
+    args = ["demo", "--map", str(world.map_path), "--meters-per-pixel", "0.075"]
+    assert main([*args, "--agent", str(tmp_path / "run"), "--out", str(out)]) == 0
+    for name in ("planner_path.png", "learned_path.png", "coverage.png", "metrics.json"):
+        assert (out / name).is_file()
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert set(metrics["episodes"]) == {"spiral-stc", str(tmp_path / "run")}
+    printed = capsys.readouterr().out
+    assert "collisions/min" in printed
+    assert "faster to 95 %: spiral-stc" in printed or "neither reached 95 %" in printed
+
+
+def test_demo_without_a_shipped_agent_runs_the_planner_alone(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(pretrained, "available_models", lambda models_dir=None: {})
+    world = walled_room(tmp_path)
+    args = ["demo", "--map", str(world.map_path), "--meters-per-pixel", "0.075"]
+    assert main([*args, "--out", str(tmp_path / "demo")]) == 0
+    assert "no learned agent ships for mapfile yet" in capsys.readouterr().out
+    assert main(["demo", "--map", str(world.map_path)]) == 2
+    assert "--map needs --meters-per-pixel" in capsys.readouterr().err
