@@ -17,6 +17,7 @@ from typing import Any, Literal, TypeVar
 
 # One set of validators for every config in lirl.
 from lirl.world.config import _positive, _require
+from lirl.world.curriculum import CurriculumConfig
 
 AgentName = Literal["sac", "ddpg", "ppo"]
 QTarget = Literal["twin_q", "value", "paper"]
@@ -83,6 +84,7 @@ class SACConfig:
     q_target: QTarget = "twin_q"
     log_std_bounds: tuple[float, float] = (-20.0, 2.0)
     grad_clip: float | None = None
+    critic_layer_norm: bool = False  # RLPD's LayerNorm critics, for prior data
 
     def __post_init__(self) -> None:
         _positive("sac.learning_rate", self.learning_rate)
@@ -164,6 +166,62 @@ class PPOConfig:
 
 
 @dataclass(frozen=True)
+class PriorDataConfig:
+    """Which planner to record, for how many episodes, and its share of each batch."""
+
+    planner: str = "ba-star"
+    episodes: int = 10
+    share: float = 0.5
+    capacity: int = 100_000
+    seed: int = 50_000  # episode seeds seed, seed+1, …: apart from the eval seeds (10,000+)
+
+    def __post_init__(self) -> None:
+        _planner("prior_data.planner", self.planner)
+        if not isinstance(self.episodes, int) or self.episodes < 1:
+            raise ValueError(
+                f"prior_data.episodes must be a positive integer, got {self.episodes!r}"
+            )
+        if not 0.0 < self.share < 1.0:
+            raise ValueError(f"prior_data.share must be in (0, 1), got {self.share!r}")
+        if not isinstance(self.capacity, int) or self.capacity < 2:
+            raise ValueError(f"prior_data.capacity must be an integer >= 2, got {self.capacity!r}")
+
+
+@dataclass(frozen=True)
+class DaggerConfig:
+    """DAgger warm start of the SAC actor with a planner as oracle (:mod:`lirl.agents.dagger`)."""
+
+    expert: str = "ba-star"
+    iterations: int = 8
+    episodes_per_iteration: int = 2
+    updates_per_iteration: int = 500
+    batch_size: int = 128
+    expert_decay: float = 0.5  # β_i = expert_decay^i: the chance the expert's action is executed
+    learning_rate: float = 3e-4
+    capacity: int = 200_000
+    max_episode_steps: int | None = None
+    seed: int = 60_000  # episode seeds: apart from eval (10,000+) and prior data (50,000+)
+
+    def __post_init__(self) -> None:
+        _planner("dagger.expert", self.expert)
+        _positive_int("dagger.iterations", self.iterations)
+        _positive_int("dagger.episodes_per_iteration", self.episodes_per_iteration)
+        _positive_int("dagger.updates_per_iteration", self.updates_per_iteration)
+        _positive_int("dagger.batch_size", self.batch_size)
+        _unit("dagger.expert_decay", self.expert_decay)
+        _positive("dagger.learning_rate", self.learning_rate)
+        _positive_int("dagger.capacity", self.capacity)
+        if self.max_episode_steps is not None:
+            _positive_int("dagger.max_episode_steps", self.max_episode_steps)
+
+
+def _planner(name: str, value: str) -> None:
+    from lirl.evaluation.controllers import PLANNERS
+
+    _require(value in PLANNERS, f"{name} must be one of {sorted(PLANNERS)}, got {value!r}")
+
+
+@dataclass(frozen=True)
 class RunConfig:
     """One training run: which agent, where, how long, and how often to log and save."""
 
@@ -189,6 +247,9 @@ class RunConfig:
     sac: SACConfig = field(default_factory=SACConfig)
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
+    curriculum: CurriculumConfig | None = None  # training worlds; evaluation stays on env_id
+    prior_data: PriorDataConfig | None = None  # planner episodes mixed into every batch
+    warm_start: DaggerConfig | None = None  # DAgger-trained actor before the SAC loop
 
     def __post_init__(self) -> None:
         _require(self.agent in ("sac", "ddpg", "ppo"), f"agent must be sac|ddpg|ppo: {self.agent}")
@@ -212,6 +273,14 @@ class RunConfig:
         _positive_int("keep_checkpoints", self.keep_checkpoints)
         _positive_int("log_every", self.log_every)
         _positive_int("torch_threads", self.torch_threads)
+        _require(
+            self.prior_data is None or self.agent != "ppo",
+            "prior data feeds an off-policy replay: use it with sac or ddpg, not ppo",
+        )
+        _require(
+            self.warm_start is None or self.agent == "sac",
+            f"the DAgger warm start trains a SAC actor: use it with sac, not {self.agent}",
+        )
 
 
 def config_to_dict(config: RunConfig) -> dict[str, Any]:
@@ -245,4 +314,10 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
     top = {k: v for k, v in data.items() if k not in parts}
     nested: dict[str, Any] = {k: _build(cls, dict(data.get(k, {}))) for k, cls in parts.items()}
     top["env_kwargs"] = dict(top.get("env_kwargs", {}))
+    if top.get("curriculum") is not None:
+        top["curriculum"] = CurriculumConfig.from_dict(top["curriculum"])
+    if top.get("prior_data") is not None:
+        top["prior_data"] = _build(PriorDataConfig, dict(top["prior_data"]))
+    if top.get("warm_start") is not None:
+        top["warm_start"] = _build(DaggerConfig, dict(top["warm_start"]))
     return _build(RunConfig, {**top, **nested})

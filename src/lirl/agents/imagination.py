@@ -26,7 +26,7 @@ import torch
 
 from lirl.agents.encoder import Observation
 from lirl.agents.lim_config import LIMConfig
-from lirl.agents.replay import Batch
+from lirl.agents.replay import Batch, concat_batches
 from lirl.agents.sac import SAC
 from lirl.agents.world_model import IMAGINED, Policy, WorldModel
 
@@ -55,13 +55,6 @@ def _rows(batch: Batch, n: int) -> Batch:
     )
 
 
-def _cat_obs(a: Observation, b: Observation) -> Observation:
-    if isinstance(a, dict) and isinstance(b, dict):
-        return {k: torch.cat([a[k], b[k]]) for k in a}
-    assert isinstance(a, torch.Tensor) and isinstance(b, torch.Tensor)
-    return torch.cat([a, b])
-
-
 def mix_batches(real: Batch, imagined: Batch, share: float, batch_size: int | None = None) -> Batch:
     """A batch of ``batch_size`` (default ``len(real)``) rows: the first B − n real rows,
     then the first n = :func:`imagined_count` (B, share) imagined ones.
@@ -79,31 +72,6 @@ def mix_batches(real: Batch, imagined: Batch, share: float, batch_size: int | No
             f"{n_imagined} imagined rows, got {len(real)} and {len(imagined)}"
         )
     return concat_batches(_rows(real, n_real), _rows(imagined, n_imagined))
-
-
-def concat_batches(a: Batch, b: Batch) -> Batch:
-    """Rows of ``a`` then ``b``; a missing ``weight`` counts as 1, ``discount`` must match."""
-    if (a.discount is None) != (b.discount is None):
-        raise ValueError("set discount on both the real and the imagined batch, or on neither")
-    weight = None
-    if a.weight is not None or b.weight is not None:
-        weight = torch.cat(
-            [torch.ones_like(x.reward) if x.weight is None else x.weight for x in (a, b)]
-        )
-    discount = None
-    if a.discount is not None and b.discount is not None:
-        discount = torch.cat([a.discount, b.discount])
-    return Batch(
-        obs=_cat_obs(a.obs, b.obs),
-        action=torch.cat([a.action, b.action]),
-        reward=torch.cat([a.reward, b.reward]),
-        next_obs=_cat_obs(a.next_obs, b.next_obs),
-        terminated=torch.cat([a.terminated, b.terminated]),
-        env_index=np.concatenate([a.env_index, b.env_index]),
-        slot=np.concatenate([a.slot, b.slot]),
-        weight=weight,
-        discount=discount,
-    )
 
 
 def is_imagined(batch: Batch) -> np.ndarray:

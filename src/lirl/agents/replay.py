@@ -310,3 +310,40 @@ class SequenceSampler:
             )
         pick = self.rng.integers(0, len(env), size=batch_size)
         return buffer.gather_sequences(env[pick], slot[pick], length, device)
+
+
+def concat_batches(a: Batch, b: Batch) -> Batch:
+    """Rows of ``a`` then ``b`` (real and imagined, online and prior transitions).
+
+    A missing ``weight`` counts as 1; ``discount`` must be set on both or
+    neither, since only its producer knows γ. ``env_index`` / ``slot`` keep each
+    row's place in its own source.
+    """
+    if (a.discount is None) != (b.discount is None):
+        raise ValueError("set discount on both batches or on neither")
+    weight = None
+    if a.weight is not None or b.weight is not None:
+        weight = torch.cat(
+            [torch.ones_like(x.reward) if x.weight is None else x.weight for x in (a, b)]
+        )
+    discount = None
+    if a.discount is not None and b.discount is not None:
+        discount = torch.cat([a.discount, b.discount])
+    return Batch(
+        obs=_cat_obs(a.obs, b.obs),
+        action=torch.cat([a.action, b.action]),
+        reward=torch.cat([a.reward, b.reward]),
+        next_obs=_cat_obs(a.next_obs, b.next_obs),
+        terminated=torch.cat([a.terminated, b.terminated]),
+        env_index=np.concatenate([a.env_index, b.env_index]),
+        slot=np.concatenate([a.slot, b.slot]),
+        weight=weight,
+        discount=discount,
+    )
+
+
+def _cat_obs(a: Observation, b: Observation) -> Observation:
+    if isinstance(a, dict) and isinstance(b, dict):
+        return {k: torch.cat([a[k], b[k]]) for k in a}
+    assert isinstance(a, torch.Tensor) and isinstance(b, torch.Tensor)
+    return torch.cat([a, b])

@@ -25,37 +25,55 @@ import numpy as np
 import torch
 
 from lirl.agents.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
-from lirl.agents.config import RunConfig, config_from_dict, config_to_dict
+from lirl.agents.config import DaggerConfig, RunConfig, config_from_dict, config_to_dict
 from lirl.agents.controller import PolicyController, scale_action
+from lirl.agents.dagger import run_dagger
 from lirl.agents.errors import DivergenceError
 from lirl.agents.evaluate import run_episodes
-from lirl.agents.factory import action_dim, make_agent, make_env, make_vector_env
+from lirl.agents.factory import (
+    action_dim,
+    make_agent,
+    make_env,
+    make_training_env,
+    make_vector_env,
+)
 from lirl.agents.ppo import PPO, gae
-from lirl.agents.replay import ReplayBuffer, UniformSampler
+from lirl.agents.prior_data import PriorMixSampler, record_planner
+from lirl.agents.replay import ReplayBuffer, Sampler, UniformSampler
 from lirl.agents.run_log import RunLog
+from lirl.world.curriculum import CurriculumProgress
 
 
 @dataclass
 class RunState:
-    """Counters and RNGs a resume must restore."""
+    """Counters, RNGs and curriculum stage a resume must restore."""
 
     step: int = 0
     episodes: int = 0
     rng: np.random.Generator = field(default_factory=np.random.default_rng)
+    curriculum: CurriculumProgress | None = None
+    warm_steps: int = 0  # env steps the DAgger warm start took (0: not run yet)
 
     def state_dict(self) -> dict[str, Any]:
-        return {
+        state = {
             "step": self.step,
             "episodes": self.episodes,
+            "warm_steps": self.warm_steps,
             "numpy_rng": self.rng.bit_generator.state,
             "torch_rng": torch.get_rng_state(),
         }
+        if self.curriculum is not None:
+            state["curriculum"] = self.curriculum.state_dict()
+        return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.step = int(state["step"])
         self.episodes = int(state["episodes"])
+        self.warm_steps = int(state.get("warm_steps", 0))
         self.rng.bit_generator.state = state["numpy_rng"]
         torch.set_rng_state(state["torch_rng"])
+        if self.curriculum is not None:
+            self.curriculum.load_state_dict(state["curriculum"])
 
 
 @dataclass
@@ -67,6 +85,7 @@ class Run:
     agent: Any
     state: RunState
     buffer: ReplayBuffer | None
+    prior: ReplayBuffer | None = None  # planner transitions (RunConfig.prior_data)
     last_checkpoint: Path | None = None
     last_metrics: dict[str, float] = field(default_factory=dict)
 
@@ -96,7 +115,8 @@ def build_run(config: RunConfig, out_dir: Path, resume: bool = False) -> Run:
             )
     finally:
         env.close()
-    state = RunState(rng=np.random.default_rng(config.seed))
+    progress = None if config.curriculum is None else CurriculumProgress(config.curriculum)
+    state = RunState(rng=np.random.default_rng(config.seed), curriculum=progress)
     if checkpoint is not None:
         agent.load_state_dict(saved["agent"])
         state.load_state_dict(saved["run"])
@@ -104,9 +124,17 @@ def build_run(config: RunConfig, out_dir: Path, resume: bool = False) -> Run:
             if arrays is None:
                 raise ValueError(f"{checkpoint}: has no replay buffer to resume from")
             buffer.load_state_arrays(arrays)
+    prior = None
+    if config.prior_data is not None:
+        # Recorded again on resume: a pure function of the config, cheaper than storing it.
+        env = make_training_env(config)
+        try:
+            prior = record_planner(env, config.prior_data, action_dim(env.action_space))
+        finally:
+            env.close()
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "config.json").write_text(json.dumps(config_to_dict(config), indent=1))
-    return Run(config, out_dir, agent, state, buffer, last_checkpoint=checkpoint)
+    return Run(config, out_dir, agent, state, buffer, prior, last_checkpoint=checkpoint)
 
 
 def save(run: Run) -> Path:
@@ -132,6 +160,8 @@ def train(config: RunConfig, out_dir: Path, resume: bool = False) -> Run:
         _EpisodeCsv(run.out_dir / "episodes.csv") as episodes,
     ):
         try:
+            if cfg.warm_start is not None and run.state.warm_steps == 0:
+                _warm_start(run, log, cfg.warm_start)
             if cfg.agent == "ppo":
                 _on_policy(run, log, episodes)
             else:
@@ -145,6 +175,22 @@ def train(config: RunConfig, out_dir: Path, resume: bool = False) -> Run:
     if run.last_checkpoint is None or run.state.step > _step_of(run.last_checkpoint):
         save(run)
     return run
+
+
+def _warm_start(run: Run, log: RunLog, config: DaggerConfig) -> None:
+    """Train the actor by DAgger (a killed warm start runs again), then checkpoint."""
+    env = make_training_env(run.config)
+    try:
+        run.state.warm_steps = run_dagger(
+            run.agent,
+            env,
+            config,
+            run.state.rng,
+            lambda metrics, steps: log.scalars(metrics, steps, prefix="dagger/"),
+        )
+    finally:
+        env.close()
+    save(run)
 
 
 def _step_of(path: Path) -> int:
@@ -178,15 +224,30 @@ class _EpisodeCsv:
 
 
 class _Episodes:
-    """Per-env running return; reports finished episodes to the log and CSV."""
+    """Per-env running return; reports finished episodes to the log and CSV, and
+    counts each toward the curriculum, moving every env to the next stage on promotion."""
 
-    def __init__(self, run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
-        self.run, self.log, self.csv = run, log, csv_out
+    def __init__(
+        self,
+        run: Run,
+        log: RunLog,
+        csv_out: _EpisodeCsv,
+        envs: gym.vector.SyncVectorEnv | gym.vector.AsyncVectorEnv,
+    ) -> None:
+        self.run, self.log, self.csv, self.envs = run, log, csv_out, envs
         self.returns = np.zeros(run.config.n_envs)
+        if run.state.curriculum is not None:
+            envs.call("set_stage", run.state.curriculum.stage)
 
-    def add(self, reward: np.ndarray, done: np.ndarray, infos: dict[str, Any]) -> None:
+    def add(
+        self, reward: np.ndarray, terminated: np.ndarray, done: np.ndarray, infos: dict[str, Any]
+    ) -> None:
         self.returns += reward
+        curriculum = self.run.state.curriculum
         for e in np.flatnonzero(done):
+            if curriculum is not None and curriculum.record(bool(terminated[e])):
+                self.envs.call("set_stage", curriculum.stage)
+                self.log.scalars({"stage": curriculum.stage}, self.run.state.step, "curriculum/")
             coverage = _final_info(infos, int(e)).get("coverage")
             cov = None if coverage is None else float(coverage)
             self.run.state.episodes += 1
@@ -268,8 +329,10 @@ def _off_policy(run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
     envs = make_vector_env(cfg)
     space = envs.single_action_space
     assert isinstance(space, gym.spaces.Box)
-    sampler = UniformSampler(state.rng)
-    episodes = _Episodes(run, log, csv_out)
+    sampler: Sampler = UniformSampler(state.rng)
+    if run.prior is not None and run.config.prior_data is not None:
+        sampler = PriorMixSampler(sampler, run.prior, run.config.prior_data.share, state.rng)
+    episodes = _Episodes(run, log, csv_out, envs)
     device = torch.device("cpu")
     try:
         obs, _ = envs.reset(seed=cfg.seed + state.step)
@@ -286,7 +349,7 @@ def _off_policy(run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
             obs = next_obs
             previous = state.step
             state.step += cfg.n_envs
-            episodes.add(reward, done, infos)
+            episodes.add(reward, terminated, done, infos)
             if state.step >= cfg.learning_starts and len(buffer) >= agent.batch_size:
                 rounds = _crossed(state.step, previous, cfg.update_every)
                 for _ in range(rounds * cfg.gradient_steps):
@@ -306,7 +369,7 @@ def _on_policy(run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
     envs = make_vector_env(cfg)
     space = envs.single_action_space
     assert isinstance(space, gym.spaces.Box)
-    episodes = _Episodes(run, log, csv_out)
+    episodes = _Episodes(run, log, csv_out, envs)
     T, n = pcfg.n_steps, cfg.n_envs
     try:
         obs, _ = envs.reset(seed=cfg.seed + state.step)
@@ -335,7 +398,7 @@ def _on_policy(run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
                 cols["next_value"].append(next_value)
                 obs = next_obs
                 state.step += n
-                episodes.add(reward, done, infos)
+                episodes.add(reward, terminated, done, infos)
             arr = {k: np.stack(v) for k, v in cols.items()}
             bootstrap = np.concatenate([arr["value"][1:], agent.predict_value(obs)[None]])
             not_done = 1.0 - arr["done"]
