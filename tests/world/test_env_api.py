@@ -74,6 +74,24 @@ def test_wrong_action_shape_is_refused(room_config: EnvConfig) -> None:
         env.step(np.zeros(3, dtype=np.float32))
 
 
+@pytest.mark.parametrize(
+    "bad",
+    [
+        np.array([None, 1.0], dtype=object),  # a TypeError from float(), not the documented error
+        np.array([0.5, 0.1], dtype=object),  # numbers, but not a numeric array
+        np.array([0.5 + 1j, 0.1]),  # its imaginary part was silently dropped
+        np.array(["0.5", "0.1"]),
+    ],
+)
+def test_an_action_that_is_not_real_numbers_is_refused(
+    room_config: EnvConfig, bad: np.ndarray
+) -> None:
+    env = CoverageEnv(room_config)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="real numbers"):
+        env.step(bad)
+
+
 def test_out_of_range_actions_are_clipped(room_config: EnvConfig) -> None:
     a, b = CoverageEnv(room_config), CoverageEnv(room_config)
     pose = (3.05, 3.05, 0.0)

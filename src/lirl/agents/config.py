@@ -12,6 +12,7 @@ Every config is saved with each checkpoint as a plain dict
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal, TypeVar
 
@@ -195,6 +196,10 @@ class RunConfig:
         _positive_int("total_steps", self.total_steps)
         _positive_int("n_envs", self.n_envs)
         _require(
+            isinstance(self.seed, int) and not isinstance(self.seed, bool) and self.seed >= 0,
+            f"seed must be a non-negative integer, got {self.seed!r}",
+        )
+        _require(
             self.vectorization in ("sync", "async"),
             f"vectorization must be sync or async, got {self.vectorization!r}",
         )
@@ -212,6 +217,57 @@ class RunConfig:
         _positive_int("keep_checkpoints", self.keep_checkpoints)
         _positive_int("log_every", self.log_every)
         _positive_int("torch_threads", self.torch_threads)
+
+
+_AGENT_SECTIONS = ("sac", "ddpg", "ppo")
+
+
+def config_value(config: RunConfig, path: str) -> Any:
+    """The setting at a dotted ``path`` (``"n_envs"``, ``"sac.batch_size"``)."""
+    value: Any = config
+    for part in path.split("."):
+        value = getattr(value, part)
+    return value
+
+
+def with_changes(config: RunConfig, changes: Mapping[str, Any]) -> RunConfig:
+    """``config`` with each dotted path set to its new value (and so re-validated)."""
+    top: dict[str, Any] = {}
+    sections: dict[str, dict[str, Any]] = {}
+    for path, value in changes.items():
+        head, _, rest = path.partition(".")
+        if rest:
+            sections.setdefault(head, {})[rest] = value
+        else:
+            top[head] = value
+    for name, values in sections.items():
+        top[name] = dataclasses.replace(getattr(config, name), **values)
+    return dataclasses.replace(config, **top)
+
+
+def config_differences(saved: RunConfig, wanted: RunConfig) -> dict[str, tuple[Any, Any]]:
+    """Dotted path → (saved, wanted) for every setting that differs.
+
+    The sections of the agents a run does not use (``ddpg.*`` for a SAC run)
+    are left out: they change nothing.
+    """
+    unused = {name for name in _AGENT_SECTIONS if name != saved.agent}
+    flat_saved, flat_wanted = _flatten(config_to_dict(saved)), _flatten(config_to_dict(wanted))
+    return {
+        path: (flat_saved.get(path), flat_wanted.get(path))
+        for path in sorted(flat_saved.keys() | flat_wanted.keys())
+        if flat_saved.get(path) != flat_wanted.get(path) and path.split(".")[0] not in unused
+    }
+
+
+def _flatten(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        if isinstance(value, dict) and key != "env_kwargs":
+            out.update(_flatten(value, f"{prefix}{key}."))
+        else:
+            out[prefix + key] = tuple(value) if isinstance(value, list) else value
+    return out
 
 
 def config_to_dict(config: RunConfig) -> dict[str, Any]:

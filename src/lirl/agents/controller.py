@@ -14,7 +14,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from lirl.agents.checkpoint import load_checkpoint, resolve_checkpoint
+from lirl.agents.checkpoint import load_checkpoint, refused_unless_it_fits, restore_from
 from lirl.agents.config import RunConfig, config_from_dict
 from lirl.agents.factory import Agent, make_agent, make_env
 
@@ -26,15 +26,34 @@ def scale_action(action: np.ndarray, space: gym.spaces.Box) -> np.ndarray:
 
 
 class PolicyController:
-    """``reset(env)`` / ``act(observation, info)``: the evaluation harness's Controller."""
+    """``reset(env)`` / ``act(observation, info)``: the evaluation harness's Controller.
 
-    def __init__(self, agent: Agent, action_space: gym.spaces.Box, deterministic: bool = True):
+    Given the ``observation_space`` the policy was trained on, ``reset`` refuses
+    an env that observes something else (a Pendulum policy on the office)
+    instead of failing deep inside the encoder.
+    """
+
+    def __init__(
+        self,
+        agent: Agent,
+        action_space: gym.spaces.Box,
+        deterministic: bool = True,
+        observation_space: gym.Space[Any] | None = None,
+        trained_on: str = "its training env",
+    ):
         self.agent = agent
         self.action_space = action_space
         self.deterministic = deterministic
+        self.observation_space = observation_space
+        self.trained_on = trained_on
 
     def reset(self, env: Any) -> None:
-        del env  # a memoryless policy: nothing to reset
+        # A memoryless policy: nothing to reset, only the env to check.
+        if self.observation_space is not None and env.observation_space != self.observation_space:
+            raise ValueError(
+                f"the checkpoint's observation space (trained on {self.trained_on}: "
+                f"{self.observation_space}) does not match this env's {env.observation_space}"
+            )
 
     def act(self, observation: Any, info: dict[str, Any] | None = None) -> np.ndarray:
         del info
@@ -50,15 +69,22 @@ def _batch(observation: Any) -> Any:
 
 
 def load_agent(path: str | Path) -> tuple[Agent, RunConfig]:
-    """The agent of a checkpoint (or of a run directory's latest good checkpoint)."""
-    state, _ = load_checkpoint(resolve_checkpoint(Path(path)), with_buffer=False)
-    config = config_from_dict(state["config"])
+    """The agent of a checkpoint (or of a run directory's newest good checkpoint)."""
+    return restore_from(Path(path), restore_agent)[1]
+
+
+def restore_agent(path: Path) -> tuple[Agent, RunConfig]:
+    """Rebuild the agent saved in checkpoint ``path``; a state that does not fit is refused."""
+    state, _ = load_checkpoint(path, with_buffer=False)
+    with refused_unless_it_fits(path, "the saved config"):
+        config = config_from_dict(state["config"])
     env = make_env(config)
     try:
         agent = make_agent(config, env.observation_space, env.action_space)
     finally:
         env.close()
-    agent.load_state_dict(state["agent"])
+    with refused_unless_it_fits(path, f"the saved {config.agent} state"):
+        agent.load_state_dict(state["agent"])
     return agent, config
 
 
@@ -67,7 +93,8 @@ def load_policy_controller(path: str | Path) -> PolicyController:
     torch.set_num_threads(1)
     agent, config = load_agent(path)
     env = make_env(config)
-    space = env.action_space
     env.close()
-    assert isinstance(space, gym.spaces.Box)
-    return PolicyController(agent, space)
+    assert isinstance(env.action_space, gym.spaces.Box)
+    return PolicyController(
+        agent, env.action_space, observation_space=env.observation_space, trained_on=config.env_id
+    )

@@ -27,7 +27,13 @@ def make_env(config: RunConfig, render_mode: str | None = None) -> gym.Env[Any, 
     kwargs = dict(config.env_kwargs)
     if render_mode is not None:
         kwargs["render_mode"] = render_mode
-    return gym.make(config.env_id, **kwargs)
+    try:
+        return gym.make(config.env_id, **kwargs)
+    except gym.error.Error as error:  # NameNotFound, VersionNotFound, ...: not a ValueError
+        raise ValueError(
+            f"no environment {config.env_id!r} ({error}); --scenario takes office, warehouse, "
+            "outdoor or a registered Gymnasium id such as Pendulum-v1"
+        ) from error
 
 
 def make_vector_env(config: RunConfig) -> gym.vector.VectorEnv[Any, Any, Any]:

@@ -134,6 +134,20 @@ class ReplayBuffer:
             self.filled[e] = min(self.slots, max(int(self.filled[e]), slot + 2))
         self.added += self.n_envs
 
+    def truncate_pending(self) -> np.ndarray:
+        """End every env's open episode as a truncation (done, not terminated).
+
+        After a step that did not end the episode, slot ``head`` holds o_{t+1} of
+        the transition at ``head − 1``, waiting to become the next o_t. When the
+        envs are reset instead (a resume), that wait is over: ``head`` moves past
+        the slot as ``add`` does for a finished episode, so the reset observation
+        never overwrites o_{t+1}. Returns the mask of envs that had one pending.
+        """
+        before = (self.head - 1) % self.slots
+        pending = self.valid[np.arange(self.n_envs), before]
+        self.head[pending] = (self.head[pending] + 1) % self.slots
+        return pending
+
     def gather(self, env_index: np.ndarray, slot: np.ndarray, device: torch.device) -> Batch:
         nxt = (slot + 1) % self.slots
 
@@ -154,6 +168,8 @@ class ReplayBuffer:
         )
 
     # -- state for checkpoints ------------------------------------------------------------
+    _FLAT = ("action", "reward", "terminated", "valid")  # per-slot arrays besides the obs
+
     def state_arrays(self) -> dict[str, np.ndarray]:
         """The written part of the ring (slots ``[0, max filled)``) and the counters."""
         n = int(self.filled.max())
@@ -170,12 +186,24 @@ class ReplayBuffer:
         return arrays
 
     def load_state_arrays(self, arrays: Mapping[str, np.ndarray]) -> None:
+        """Restore :meth:`state_arrays`; a missing, object or wrong-shape array is a ValueError."""
+        names = [*(f"obs/{k}" for k in self.obs), *self._FLAT, "head", "filled", "added"]
+        missing = [name for name in names if name not in arrays]
+        if missing:
+            raise ValueError(f"replay arrays missing: {', '.join(missing)}")
         for k in self.obs:
             self._copy(self.obs[k], arrays[f"obs/{k}"], f"obs/{k}")
-        for name in ("action", "reward", "terminated", "valid"):
+        for name in self._FLAT:
             self._copy(getattr(self, name), arrays[name], name)
         for name in ("head", "filled"):
             self._copy(getattr(self, name), arrays[name], name, prefix=False)
+        if not (
+            np.all((self.head >= 0) & (self.head < self.slots))
+            and np.all((self.filled >= 0) & (self.filled <= self.slots))
+        ):
+            raise ValueError(
+                f"replay counters out of range: head {self.head}, filled {self.filled}"
+            )
         self.added = int(arrays["added"])
 
     @staticmethod

@@ -1,11 +1,18 @@
-"""What a run reports while it trains: TensorBoard scalars and a rich progress bar.
+"""What a run reports while it trains: TensorBoard scalars, a rich progress bar, episodes.csv.
 
 Kept apart from the loop so the loop reads like Algorithm 1 and a test can
 run it silently (``progress=False``, no ``log_dir``).
+
+A run that restarts from a checkpoint at step N (a resume) reports steps
+after N again, so both logs forget what they hold past N: TensorBoard by
+``purge_step`` (its readers drop the older events from N + 1 on), the CSV by
+rewriting itself without those rows. Neither then shows a step twice.
 """
 
 from __future__ import annotations
 
+import csv
+import os
 import time
 from collections import deque
 from pathlib import Path
@@ -25,7 +32,8 @@ class RunLog:
         if log_dir is not None:
             from torch.utils.tensorboard import SummaryWriter
 
-            self.writer = SummaryWriter(str(log_dir))
+            purge = start_step + 1 if start_step > 0 else None
+            self.writer = SummaryWriter(str(log_dir), purge_step=purge)
         self.returns: deque[float] = deque(maxlen=20)
         self.coverages: deque[float] = deque(maxlen=20)
         self._t0 = time.perf_counter()
@@ -103,3 +111,50 @@ class RunLog:
         if self.coverages:
             stats += f"  coverage {100 * np.mean(self.coverages):5.1f}%"
         self._progress.update(self._task, completed=step, stats=stats)
+
+
+class EpisodeCsv:
+    """episodes.csv: one row per finished training episode (the learning curve).
+
+    Opened at ``start_step`` > 0, rows past that step (written by a run killed
+    after its last checkpoint) are dropped first. The header is written and
+    flushed as soon as the file is empty, so a run killed before its first
+    episode still leaves a well-formed file.
+    """
+
+    HEADER = ("step", "episode", "return", "coverage")
+
+    def __init__(self, path: Path, start_step: int = 0) -> None:
+        if start_step > 0 and path.exists():
+            _drop_rows_after(path, start_step)
+        self.file = path.open("a", newline="")
+        self.writer = csv.writer(self.file)
+        if self.file.tell() == 0:
+            self.writer.writerow(self.HEADER)
+            self.file.flush()
+
+    def __enter__(self) -> EpisodeCsv:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.file.close()
+
+    def row(self, step: int, episode: int, ret: float, coverage: float | None) -> None:
+        self.writer.writerow([step, episode, f"{ret:.6g}", "" if coverage is None else coverage])
+        self.file.flush()
+
+
+def _drop_rows_after(path: Path, step: int) -> None:
+    """Rewrite ``path`` (atomically) with only the rows of steps ≤ ``step``.
+
+    A half-written last line (a kill mid-row) does not parse and goes too.
+    """
+    with path.open(newline="") as f:
+        rows = list(csv.reader(f))
+    kept = [EpisodeCsv.HEADER] + [
+        row for row in rows[1:] if len(row) == 4 and row[0].isdigit() and int(row[0]) <= step
+    ]
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    with tmp.open("w", newline="") as f:
+        csv.writer(f).writerows(kept)
+    os.replace(tmp, path)

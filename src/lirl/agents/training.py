@@ -9,14 +9,14 @@ replay, RNG states, counters, config), and a clear stop on a NaN loss.
 
 Resuming restores the agent, replay, counters and RNG streams exactly; the
 environments are reset (seeded by the step counter), since a mid-episode
-simulator state is not part of a checkpoint.
+simulator state is not part of a checkpoint, so each env's open episode
+becomes a truncation in the replay. Which directory a run may use, and which
+settings a resume may change, is :mod:`lirl.agents.run_dir`'s to decide.
 """
 
 from __future__ import annotations
 
-import csv
-import json
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -24,15 +24,23 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from lirl.agents.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
+from lirl.agents.checkpoint import (
+    load_checkpoint,
+    refused_unless_it_fits,
+    remove_stale_partials,
+    restore_newest,
+    save_checkpoint,
+    step_of,
+)
 from lirl.agents.config import RunConfig, config_from_dict, config_to_dict
 from lirl.agents.controller import PolicyController, scale_action
-from lirl.agents.errors import DivergenceError
+from lirl.agents.errors import CheckpointError, DivergenceError, RunDirError
 from lirl.agents.evaluate import run_episodes
 from lirl.agents.factory import action_dim, make_agent, make_env, make_vector_env
 from lirl.agents.ppo import PPO, gae
 from lirl.agents.replay import ReplayBuffer, UniformSampler
-from lirl.agents.run_log import RunLog
+from lirl.agents.run_dir import check_new_run, clear_run, resume_settings, write_config
+from lirl.agents.run_log import EpisodeCsv, RunLog
 
 
 @dataclass
@@ -69,18 +77,34 @@ class Run:
     buffer: ReplayBuffer | None
     last_checkpoint: Path | None = None
     last_metrics: dict[str, float] = field(default_factory=dict)
+    # Settings a resume changed: dotted config path → (saved, new).
+    changes: dict[str, tuple[Any, Any]] = field(default_factory=dict)
 
 
-def build_run(config: RunConfig, out_dir: Path, resume: bool = False) -> Run:
-    """A fresh run, or the latest good checkpoint of ``out_dir`` when ``resume``."""
+def build_run(
+    config: RunConfig, out_dir: Path, resume: bool = False, overwrite: bool = False
+) -> Run:
+    """A fresh run in ``out_dir``, or (``resume``) its newest checkpoint that loads.
+
+    A fresh run refuses a directory holding another run unless ``overwrite``;
+    a resume refuses a ``config`` that differs from the saved one in anything
+    but :data:`~lirl.agents.run_dir.RESUMABLE` settings.
+    """
     out_dir = Path(out_dir)
-    checkpoint = None
-    arrays = None
     if resume:
-        checkpoint = latest_checkpoint(out_dir)
-        saved, arrays = load_checkpoint(checkpoint)
-        # The saved settings win; only the length of the run may be extended.
-        config = replace(config_from_dict(saved["config"]), total_steps=config.total_steps)
+        run = _resume(config, out_dir)
+    else:
+        check_new_run(out_dir, overwrite)
+        agent, buffer = _parts(config)
+        run = Run(config, out_dir, agent, RunState(rng=np.random.default_rng(config.seed)), buffer)
+        if overwrite:  # only now: a config or env that fails to build leaves the old run
+            clear_run(out_dir)
+    write_config(out_dir, run.config)
+    return run
+
+
+def _parts(config: RunConfig) -> tuple[Any, ReplayBuffer | None]:
+    """A fresh agent and (off-policy) replay buffer for ``config``'s env."""
     torch.set_num_threads(config.torch_threads)
     torch.manual_seed(config.seed)
     env = make_env(config)
@@ -96,17 +120,39 @@ def build_run(config: RunConfig, out_dir: Path, resume: bool = False) -> Run:
             )
     finally:
         env.close()
+    return agent, buffer
+
+
+def _resume(wanted: RunConfig, out_dir: Path) -> Run:
+    if not (out_dir / "checkpoints").is_dir():
+        raise RunDirError(
+            f"{out_dir}: no checkpoints to resume from; start the run again with --overwrite"
+        )
+    remove_stale_partials(out_dir)
+    return restore_newest(out_dir, lambda path: _restore(path, wanted, out_dir))[1]
+
+
+def _restore(path: Path, wanted: RunConfig, out_dir: Path) -> Run:
+    """The run saved at checkpoint ``path``; contents that do not fit are refused."""
+    saved, arrays = load_checkpoint(path)
+    with refused_unless_it_fits(path, "the saved config"):
+        saved_config = config_from_dict(saved["config"])
+    config, changes = resume_settings(saved_config, wanted, out_dir)
+    agent, buffer = _parts(config)
     state = RunState(rng=np.random.default_rng(config.seed))
-    if checkpoint is not None:
+    with refused_unless_it_fits(path, f"the saved {config.agent} run"):
         agent.load_state_dict(saved["agent"])
         state.load_state_dict(saved["run"])
         if buffer is not None:
             if arrays is None:
-                raise ValueError(f"{checkpoint}: has no replay buffer to resume from")
+                raise CheckpointError(f"{path}: has no replay buffer to resume from")
             buffer.load_state_arrays(arrays)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / "config.json").write_text(json.dumps(config_to_dict(config), indent=1))
-    return Run(config, out_dir, agent, state, buffer, last_checkpoint=checkpoint)
+    if buffer is not None:
+        # The envs restart: their open episodes end here, as truncations.
+        pending = buffer.truncate_pending()
+        if hasattr(agent, "reset_noise"):
+            agent.reset_noise(pending)
+    return Run(config, out_dir, agent, state, buffer, last_checkpoint=path, changes=changes)
 
 
 def save(run: Run) -> Path:
@@ -123,13 +169,17 @@ def save(run: Run) -> Path:
     return run.last_checkpoint
 
 
-def train(config: RunConfig, out_dir: Path, resume: bool = False) -> Run:
+def train(config: RunConfig, out_dir: Path, resume: bool = False, overwrite: bool = False) -> Run:
     """Train to ``config.total_steps`` env steps; returns the finished run."""
-    run = build_run(config, out_dir, resume)
-    cfg = run.config
+    return train_run(build_run(config, out_dir, resume, overwrite))
+
+
+def train_run(run: Run) -> Run:
+    """Run the loop of a built run to ``run.config.total_steps``, then save it."""
+    cfg, start = run.config, run.state.step
     with (
-        RunLog(run.out_dir / "tb", cfg.total_steps, run.state.step, cfg.progress) as log,
-        _EpisodeCsv(run.out_dir / "episodes.csv") as episodes,
+        RunLog(run.out_dir / "tb", cfg.total_steps, start, cfg.progress) as log,
+        EpisodeCsv(run.out_dir / "episodes.csv", start) as episodes,
     ):
         try:
             if cfg.agent == "ppo":
@@ -142,13 +192,9 @@ def train(config: RunConfig, out_dir: Path, resume: bool = False) -> Run:
                 f"training diverged at step {run.state.step}: {error}. "
                 f"Last good checkpoint: {where}"
             ) from error
-    if run.last_checkpoint is None or run.state.step > _step_of(run.last_checkpoint):
+    if run.last_checkpoint is None or run.state.step > (step_of(run.last_checkpoint) or 0):
         save(run)
     return run
-
-
-def _step_of(path: Path) -> int:
-    return int(path.name.split("_")[-1])
 
 
 def _crossed(step: int, previous: int, every: int) -> int:
@@ -156,31 +202,10 @@ def _crossed(step: int, previous: int, every: int) -> int:
     return step // every - previous // every
 
 
-class _EpisodeCsv:
-    """episodes.csv: one row per finished training episode (the learning curve)."""
-
-    def __init__(self, path: Path) -> None:
-        new = not path.exists()
-        self.file = path.open("a", newline="")
-        self.writer = csv.writer(self.file)
-        if new:
-            self.writer.writerow(["step", "episode", "return", "coverage"])
-
-    def __enter__(self) -> _EpisodeCsv:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.file.close()
-
-    def row(self, step: int, episode: int, ret: float, coverage: float | None) -> None:
-        self.writer.writerow([step, episode, f"{ret:.6g}", "" if coverage is None else coverage])
-        self.file.flush()
-
-
 class _Episodes:
     """Per-env running return; reports finished episodes to the log and CSV."""
 
-    def __init__(self, run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
+    def __init__(self, run: Run, log: RunLog, csv_out: EpisodeCsv) -> None:
         self.run, self.log, self.csv = run, log, csv_out
         self.returns = np.zeros(run.config.n_envs)
 
@@ -261,7 +286,7 @@ def _periodic(run: Run, log: RunLog, previous: int) -> None:
         save(run)
 
 
-def _off_policy(run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
+def _off_policy(run: Run, log: RunLog, csv_out: EpisodeCsv) -> None:
     """SAC / DDPG: act, step, store (o, a, r, o′), update every ``update_every`` steps."""
     cfg, agent, buffer, state = run.config, run.agent, run.buffer, run.state
     assert buffer is not None
@@ -298,7 +323,7 @@ def _off_policy(run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
         envs.close()
 
 
-def _on_policy(run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
+def _on_policy(run: Run, log: RunLog, csv_out: EpisodeCsv) -> None:
     """PPO: collect ``n_steps`` per env, GAE, ``n_epochs`` of minibatch updates."""
     cfg, state = run.config, run.state
     agent: PPO = run.agent

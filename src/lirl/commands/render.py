@@ -31,6 +31,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.every < 1:
         raise ValueError(f"--every must be positive, got {args.every}")
+    if args.seed < 0:
+        raise ValueError(f"--seed must be a non-negative integer, got {args.seed}")
     torch.set_num_threads(1)  # batch-1 inference: more threads only fight the env for cores
     agent, config = load_agent(args.agent)
     env = make_env(config)

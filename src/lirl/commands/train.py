@@ -1,4 +1,10 @@
-"""``lirl train``: train SAC, DDPG or PPO on a scenario, or resume a killed run."""
+"""``lirl train``: train SAC, DDPG or PPO on a scenario, or resume a killed run.
+
+Every flag defaults to None so the command knows what was typed: a new run
+fills the rest from :class:`~lirl.agents.config.RunConfig` (and
+:data:`NEW_RUN_DEFAULTS`), a resume from the saved run, and a typed flag that
+would change what a saved run learns is refused by name (docs/runs.md).
+"""
 
 from __future__ import annotations
 
@@ -13,87 +19,141 @@ SCENARIO_IDS = {
     "outdoor": "lirl/Outdoor-v0",
 }
 
+# Flag → the config paths it sets; --scenario/--map, --async-envs and --no-progress
+# are built in _typed_settings.
+FLAG_PATHS: dict[str, tuple[str, ...]] = {
+    "--agent": ("agent",),
+    "--steps": ("total_steps",),
+    "--seed": ("seed",),
+    "--envs": ("n_envs",),
+    "--batch-size": ("sac.batch_size", "ddpg.batch_size"),
+    "--update-every": ("update_every",),
+    "--learning-starts": ("learning_starts",),
+    "--checkpoint-every": ("checkpoint_every",),
+    "--eval-every": ("eval_every",),
+    "--eval-episodes": ("eval_episodes",),
+    "--threads": ("torch_threads",),
+}
+ENV_FLAGS = "--scenario/--map"
+NEW_RUN_DEFAULTS: dict[str, Any] = {"eval_episodes": 1}  # one episode keeps evaluation cheap
+
 
 def add_parser(subparsers: Any) -> None:
     parser = subparsers.add_parser(
         "train", help="train an RL agent (sac, ddpg, ppo); checkpoints and TensorBoard in --out"
     )
-    parser.add_argument("--agent", choices=("sac", "ddpg", "ppo"), default="sac")
+    parser.add_argument("--agent", choices=("sac", "ddpg", "ppo"), help="default sac")
     parser.add_argument(
         "--scenario",
-        default="office",
-        help="office, warehouse, outdoor, or any Gymnasium id (e.g. Pendulum-v1)",
+        help="office (default), warehouse, outdoor, or any Gymnasium id (e.g. Pendulum-v1)",
     )
-    parser.add_argument("--steps", type=int, default=100_000, help="total env steps")
+    parser.add_argument("--steps", type=int, help="total env steps (default 100000)")
     parser.add_argument("--out", type=Path, help="run directory (default runs/<agent>-<scenario>)")
     parser.add_argument(
         "--resume",
         type=Path,
         metavar="DIR",
-        help="continue the run in DIR from its last good checkpoint",
+        help="continue the run in DIR from its last good checkpoint, with its saved settings",
     )
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--envs", type=int, default=2, help="parallel environments")
-    parser.add_argument("--async-envs", action="store_true", help="one process per env")
+    parser.add_argument(
+        "--overwrite", action="store_true", help="replace the run --out holds, if any"
+    )
+    parser.add_argument("--seed", type=int, help="default 0")
+    parser.add_argument("--envs", type=int, help="parallel environments (default 2)")
+    parser.add_argument(
+        "--async-envs", action="store_true", default=None, help="one process per env"
+    )
     parser.add_argument("--batch-size", type=int, help="SAC/DDPG batch size")
     parser.add_argument("--update-every", type=int, help="env steps between update rounds")
     parser.add_argument("--learning-starts", type=int, help="random-action steps before learning")
-    parser.add_argument("--checkpoint-every", type=int, default=5_000)
-    parser.add_argument("--eval-every", type=int, default=10_000)
-    parser.add_argument("--eval-episodes", type=int, default=1)
-    parser.add_argument("--threads", type=int, default=1, help="torch threads")
+    parser.add_argument("--checkpoint-every", type=int, help="default 5000")
+    parser.add_argument("--eval-every", type=int, help="default 10000")
+    parser.add_argument("--eval-episodes", type=int, help="default 1")
+    parser.add_argument("--threads", type=int, help="torch threads (default 1)")
     parser.add_argument("--map", type=Path, help="map PNG (uses lirl/MapFile-v0)")
     parser.add_argument("--meters-per-pixel", type=float, default=0.1)
-    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--no-progress", action="store_true", default=None)
     parser.set_defaults(func=run)
 
 
-def build_config(args: argparse.Namespace) -> Any:
-    from dataclasses import replace
-
-    from lirl.agents.config import RunConfig
-
-    env_id = SCENARIO_IDS.get(args.scenario, args.scenario)
-    env_kwargs: dict[str, Any] = {}
+def _environment(args: argparse.Namespace) -> tuple[str, dict[str, Any]] | None:
+    """(env id, env kwargs) of --map or --scenario; None when neither was typed."""
     if args.map is not None:
-        env_id = "lirl/MapFile-v0"
-        env_kwargs = {"map_path": str(args.map), "meters_per_pixel": args.meters_per_pixel}
-    config = RunConfig(
-        agent=args.agent,
-        env_id=env_id,
-        env_kwargs=env_kwargs,
-        total_steps=args.steps,
-        n_envs=args.envs,
-        vectorization="async" if args.async_envs else "sync",
-        seed=args.seed,
-        checkpoint_every=args.checkpoint_every,
-        eval_every=args.eval_every,
-        eval_episodes=args.eval_episodes,
-        torch_threads=args.threads,
-        progress=not args.no_progress,
-    )
-    if args.learning_starts is not None:
-        config = replace(config, learning_starts=args.learning_starts)
-    if args.update_every is not None:
-        config = replace(config, update_every=args.update_every)
-    if args.batch_size is not None:
-        config = replace(
-            config,
-            sac=replace(config.sac, batch_size=args.batch_size),
-            ddpg=replace(config.ddpg, batch_size=args.batch_size),
-        )
-    return config
+        return "lirl/MapFile-v0", {
+            "map_path": str(args.map),
+            "meters_per_pixel": args.meters_per_pixel,
+        }
+    if args.scenario is not None:
+        return SCENARIO_IDS.get(args.scenario, args.scenario), {}
+    return None
+
+
+def _typed_settings(args: argparse.Namespace) -> dict[str, Any]:
+    """Config path → value for every flag typed on the command line."""
+    typed: dict[str, Any] = {}
+    for flag, paths in FLAG_PATHS.items():
+        value = getattr(args, flag.removeprefix("--").replace("-", "_"))
+        if value is not None:
+            typed.update(dict.fromkeys(paths, value))
+    environment = _environment(args)
+    if environment is not None:
+        typed["env_id"], typed["env_kwargs"] = environment
+    if args.async_envs:
+        typed["vectorization"] = "async"
+    if args.no_progress:
+        typed["progress"] = False
+    return typed
+
+
+def _flag_of(path: str) -> str:
+    """The flag that sets a config path, for messages."""
+    for flag, paths in FLAG_PATHS.items():
+        if path in paths:
+            return flag
+    names = {
+        "env_id": ENV_FLAGS,
+        "env_kwargs": ENV_FLAGS,
+        "vectorization": "--async-envs",
+        "progress": "--no-progress",
+    }
+    return names.get(path, path)
+
+
+def build_config(args: argparse.Namespace) -> Any:
+    """The config of a new run: defaults, then every typed flag."""
+    from lirl.agents.config import RunConfig, with_changes
+
+    return with_changes(RunConfig(), {**NEW_RUN_DEFAULTS, **_typed_settings(args)})
+
+
+def _resume_config(args: argparse.Namespace) -> Any:
+    """The saved run's config with the typed flags on top (the resume checks them)."""
+    from lirl.agents.config import with_changes
+    from lirl.agents.run_dir import saved_config
+
+    if args.overwrite:
+        raise ValueError("--resume continues a run and --overwrite replaces it: pick one")
+    if args.out is not None and args.out.resolve() != args.resume.resolve():
+        raise ValueError(f"--out {args.out} and --resume {args.resume} name different runs")
+    return with_changes(saved_config(args.resume), _typed_settings(args))
 
 
 def run(args: argparse.Namespace) -> int:
-    from lirl.agents.errors import CheckpointError, DivergenceError
-    from lirl.agents.training import train
+    from lirl.agents.errors import CheckpointError, DivergenceError, ResumeConflictError
+    from lirl.agents.training import build_run, train_run
 
-    config = build_config(args)
-    out = args.resume or args.out or Path("runs") / f"{args.agent}-{args.scenario}"
+    resume = args.resume is not None
+    config = _resume_config(args) if resume else build_config(args)
+    out = args.resume or args.out or Path("runs") / f"{config.agent}-{args.scenario or 'office'}"
     try:
-        result = train(config, out, resume=args.resume is not None)
-    except (DivergenceError, CheckpointError) as error:
+        built = build_run(config, out, resume=resume, overwrite=args.overwrite)
+    except ResumeConflictError as error:
+        raise ValueError(f"--resume {out}: {_conflicts(error.conflicts)}") from error
+    if built.changes:
+        print(f"resuming {built.last_checkpoint} with {_changes(built.changes)}", file=sys.stderr)
+    try:
+        result = train_run(built)
+    except (DivergenceError, CheckpointError) as error:  # the run failed, not its input
         print(f"lirl train: {error}", file=sys.stderr)
         return 1
     print(
@@ -101,3 +161,21 @@ def run(args: argparse.Namespace) -> int:
         f"checkpoint {result.last_checkpoint}"
     )
     return 0
+
+
+def _changes(changes: dict[str, tuple[Any, Any]]) -> str:
+    return ", ".join(
+        dict.fromkeys(f"{_flag_of(k)} {s!r} -> {w!r}" for k, (s, w) in changes.items())
+    )
+
+
+def _conflicts(conflicts: dict[str, tuple[Any, Any]]) -> str:
+    named = ", ".join(
+        dict.fromkeys(
+            f"{_flag_of(k)} (saved {s!r}, given {w!r})" for k, (s, w) in conflicts.items()
+        )
+    )
+    from lirl.agents.run_dir import RESUMABLE
+
+    allowed = sorted({_flag_of(p) for p in RESUMABLE} - set(RESUMABLE))
+    return f"cannot change {named}; a resume may change only {', '.join(allowed)}"

@@ -54,6 +54,8 @@ class EvalConfig:
     def __post_init__(self) -> None:
         if self.episodes < 1:
             raise ValueError(f"episodes must be positive, got {self.episodes}")
+        if self.seed < 0:  # numpy's own message ("expected non-negative integer") names nothing
+            raise ValueError(f"seed must be a non-negative integer, got {self.seed}")
         if self.workers < 1:
             raise ValueError(f"workers must be positive, got {self.workers}")
         if self.max_steps is not None and self.max_steps < 1:

@@ -81,8 +81,11 @@ class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
         self, action: NDArray[np.float32]
     ) -> tuple[Observation, SupportsFloat, bool, bool, dict[str, Any]]:
         world = self.world
-        if np.shape(action) != (2,):
-            raise ValueError(f"action must have 2 components (v, ω), got shape {np.shape(action)}")
+        action = np.asarray(action)  # no copy for an array: the common case stays cheap
+        if action.shape != (2,):
+            raise ValueError(f"action must have 2 components (v, ω), got shape {action.shape}")
+        if action.dtype.kind not in "biuf":  # object, complex, strings: not a speed and a turn
+            raise ValueError(f"action must be real numbers, got dtype {action.dtype}")
         # Plain floats: NumPy's per-call overhead on a 2-vector is most of a step's Python time.
         forward, turn = float(action[0]), float(action[1])
         if not (math.isfinite(forward) and math.isfinite(turn)):

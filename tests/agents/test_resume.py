@@ -1,0 +1,154 @@
+"""A resumed run is the run that was interrupted: same transitions, same logs, no repeats.
+
+The fake coverage env resets to the same observation whatever its seed, so a
+run resumed at an episode boundary can be compared with an uninterrupted one
+transition for transition; a run resumed mid-episode cannot (its envs restart),
+and there the claim is that nothing stored before the checkpoint changes.
+"""
+
+from __future__ import annotations
+
+import shutil
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from lirl.agents.checkpoint import list_checkpoints, load_checkpoint, save_checkpoint
+from lirl.agents.controller import load_agent
+from lirl.agents.errors import ResumeConflictError, RunDirError
+from lirl.agents.run_log import EpisodeCsv
+from lirl.agents.training import build_run, train
+
+from .test_training import tiny
+
+
+def _scalars(tb: Path, tag: str) -> list[tuple[int, float]]:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    events = EventAccumulator(str(tb))
+    events.Reload()
+    return [(e.step, e.value) for e in events.Scalars(tag)]
+
+
+def test_a_run_killed_after_a_checkpoint_resumes_to_the_uninterrupted_record(
+    tmp_path: Path,
+) -> None:
+    # 20-step episodes, 2 envs: step 80 is an episode boundary of both envs.
+    config = tiny("sac", total_steps=160, checkpoint_every=80, eval_every=1000, log_every=10)
+    whole = train(config, tmp_path / "whole")
+    # The same run, killed just before its step-160 checkpoint: its logs hold rows
+    # and events past step 80, the checkpoint it resumes from.
+    shutil.copytree(tmp_path / "whole", tmp_path / "killed")
+    shutil.rmtree(list_checkpoints(tmp_path / "killed")[-1])
+    resumed = train(config, tmp_path / "killed", resume=True)
+
+    assert whole.buffer is not None and resumed.buffer is not None
+    for key, value in whole.buffer.state_arrays().items():
+        assert np.array_equal(value, resumed.buffer.state_arrays()[key]), key
+    for a, b in zip(
+        whole.agent.online.parameters(), resumed.agent.online.parameters(), strict=True
+    ):
+        assert torch.equal(a, b)
+    csv = (tmp_path / "whole" / "episodes.csv").read_text()
+    assert (tmp_path / "killed" / "episodes.csv").read_text() == csv
+    steps = [s for s, _ in _scalars(tmp_path / "killed" / "tb", "train/loss/critic")]
+    assert steps and len(steps) == len(set(steps)), "TensorBoard shows a step twice"
+    for tag in ("episode/return", "train/loss/critic"):
+        assert _scalars(tmp_path / "killed" / "tb", tag) == _scalars(tmp_path / "whole" / "tb", tag)
+
+
+def test_resume_mid_episode_ends_the_pending_transition_as_a_truncation(tmp_path: Path) -> None:
+    config = tiny("sac", total_steps=100, checkpoint_every=100)  # 50 steps per env: mid-episode
+    train(config, tmp_path)
+    _, saved = load_checkpoint(list_checkpoints(tmp_path)[-1])
+    assert saved is not None
+    resumed = train(replace(config, total_steps=140), tmp_path, resume=True)
+    assert resumed.buffer is not None
+    after = resumed.buffer.state_arrays()
+    for e, head in enumerate(saved["head"]):
+        last = head - 1  # the transition stored last before the checkpoint
+        assert saved["valid"][e, last] and not saved["terminated"][e, last]
+        for key in ("obs/maps", "obs/lidar", "action", "reward", "terminated", "valid"):
+            # Everything stored before the checkpoint, o_{t+1} of the last one included.
+            assert np.array_equal(after[key][e, : head + 1], saved[key][e, : head + 1]), key
+        assert not after["valid"][e, head], "o_{t+1} must not start a transition"
+        assert after["valid"][e, head + 1], "the reset observation starts the next one"
+
+
+def test_resume_keeps_the_saved_settings_and_refuses_to_change_what_the_run_learns(
+    tmp_path: Path,
+) -> None:
+    config = tiny("sac", total_steps=60)
+    train(config, tmp_path)
+    with pytest.raises(ResumeConflictError) as error:
+        build_run(replace(config, agent="ddpg", n_envs=4), tmp_path, resume=True)
+    assert set(error.value.conflicts) == {"agent", "n_envs"}
+    run = build_run(replace(config, total_steps=90, torch_threads=2), tmp_path, resume=True)
+    assert run.changes == {"total_steps": (60, 90), "torch_threads": (1, 2)}
+    assert run.config == replace(config, total_steps=90, torch_threads=2)
+
+
+def test_a_new_run_refuses_a_directory_holding_one_and_overwrite_replaces_it(
+    tmp_path: Path,
+) -> None:
+    train(tiny("sac", total_steps=120, checkpoint_every=60), tmp_path)
+    with pytest.raises(RunDirError, match="--resume .* --overwrite"):
+        train(tiny("ddpg", total_steps=60), tmp_path)
+    assert len(list_checkpoints(tmp_path)) == 2  # the refused start touched nothing
+    run = train(tiny("ddpg", total_steps=60), tmp_path, overwrite=True)
+    assert run.last_checkpoint is not None and run.last_checkpoint.is_dir()
+    assert list_checkpoints(tmp_path) == [run.last_checkpoint]  # no old checkpoint mixed in
+    assert load_agent(tmp_path)[1].agent == "ddpg"
+
+
+def _corrupt_newest(run_dir: Path, how: str) -> None:
+    """Re-save the newest checkpoint with bad contents and a manifest that matches them."""
+    newest = list_checkpoints(run_dir)[-1]
+    state, arrays = load_checkpoint(newest)
+    assert arrays is not None
+    if how == "blocked pickle":
+        state["run"]["extra"] = _Unpicklable()
+    elif how == "object array":
+        arrays["reward"] = arrays["reward"].astype(object)
+    elif how == "wrong-shape array":
+        arrays["action"] = np.zeros((2, 5, 7), dtype=np.float32)
+    elif how == "wrong structure":
+        state["agent"] = {"actor": state["agent"]["actor"]}
+    save_checkpoint(run_dir, state["run"]["step"], state, arrays, keep=10)
+
+
+class _Unpicklable:
+    """Any class: the weights-only loader refuses to import it."""
+
+
+@pytest.mark.parametrize(
+    ("how", "why"),
+    [
+        ("blocked pickle", "safe loader"),
+        ("object array", "buffer.npz"),
+        ("wrong-shape array", "action"),
+        ("wrong structure", "missing 'online'"),
+    ],
+)
+def test_a_newest_checkpoint_with_refused_contents_falls_back_to_the_previous(
+    tmp_path: Path, how: str, why: str
+) -> None:
+    config = tiny("sac", total_steps=120, checkpoint_every=60)
+    train(config, tmp_path)
+    _corrupt_newest(tmp_path, how)
+    with pytest.warns(UserWarning, match=rf"skipping refused checkpoint step_0000000120: .*{why}"):
+        run = build_run(config, tmp_path, resume=True)
+    assert run.state.step == 60
+    if how in ("blocked pickle", "wrong structure"):  # eval and render load no replay
+        with pytest.warns(UserWarning, match="step_0000000120"):
+            load_agent(tmp_path)
+
+
+def test_episodes_csv_has_its_header_before_the_first_episode(tmp_path: Path) -> None:
+    path = tmp_path / "episodes.csv"
+    path.touch()  # an empty file left by a run killed at once
+    with EpisodeCsv(path):
+        assert path.read_text().splitlines() == ["step,episode,return,coverage"]  # flushed
