@@ -10,17 +10,6 @@ import pytest
 
 from lirl.cli import main
 
-
-@pytest.fixture(scope="module")
-def pendulum_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A short SAC run on Pendulum-v1: a real run directory to misuse."""
-    run = tmp_path_factory.mktemp("cli") / "pendulum"
-    argv = ["train", "--scenario", "Pendulum-v1", "--steps", "200", "--learning-starts", "100"]
-    argv += ["--checkpoint-every", "100", "--out", str(run), "--no-progress"]
-    assert main(argv) == 0
-    return run
-
-
 CASES = {
     "unknown scenario": (["train", "--scenario", "nonsense", "--out", "{tmp}/x"], "'nonsense'"),
     "negative train seed": (

@@ -1,0 +1,82 @@
+"""``lirl train`` on a run directory: --overwrite, --resume keeping and reporting settings,
+and falling back past refused checkpoints with one-line warnings."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from lirl.cli import main
+
+
+def _copy(run: Path, to: Path) -> Path:
+    shutil.copytree(run, to)
+    return to
+
+
+def _steps(run: Path) -> list[str]:
+    return sorted(p.name for p in (run / "checkpoints").iterdir())
+
+
+def test_resume_without_steps_keeps_the_saved_total(
+    pendulum_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run = _copy(pendulum_run, tmp_path / "run")
+    shutil.rmtree(run / "checkpoints" / "step_0000000200")  # killed after step 100
+    assert main(["train", "--resume", str(run)]) == 0
+    assert "to step 200;" in capsys.readouterr().out  # not RunConfig's 100000
+
+
+def test_resume_reports_the_settings_it_changes(
+    pendulum_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run = _copy(pendulum_run, tmp_path / "run")
+    assert main(["train", "--resume", str(run), "--steps", "220", "--threads", "2"]) == 0
+    err = capsys.readouterr().err
+    assert "--steps 200 -> 220" in err and "--threads 1 -> 2" in err
+    assert json.loads((run / "config.json").read_text())["total_steps"] == 220
+
+
+def test_overwrite_replaces_the_run_with_no_old_checkpoint_left(
+    pendulum_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run = _copy(pendulum_run, tmp_path / "run")
+    argv = ["train", "--agent", "ddpg", "--scenario", "Pendulum-v1", "--steps", "100"]
+    argv += ["--learning-starts", "50", "--checkpoint-every", "50", "--no-progress"]
+    assert main([*argv, "--out", str(run), "--overwrite"]) == 0
+    printed = Path(capsys.readouterr().out.strip().rsplit("checkpoint ", 1)[1])
+    assert printed.is_dir()
+    assert _steps(run) == ["step_0000000050", "step_0000000100"]
+    assert json.loads((run / "config.json").read_text())["agent"] == "ddpg"
+
+
+def _truncate(checkpoint: Path) -> None:
+    with (checkpoint / "state.pt").open("r+b") as f:
+        f.truncate(100)
+
+
+def test_resume_falls_back_past_a_refused_checkpoint_with_a_one_line_warning(
+    pendulum_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run = _copy(pendulum_run, tmp_path / "run")
+    _truncate(run / "checkpoints" / "step_0000000200")
+    assert main(["train", "--resume", str(run)]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert err == [err[0]] and err[0].startswith("lirl: warning: skipping refused checkpoint")
+    assert "step_0000000200" in err[0] and "truncated" in err[0]
+
+
+def test_every_checkpoint_refused_is_exit_code_2_after_one_warning_each(
+    pendulum_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run = _copy(pendulum_run, tmp_path / "run")
+    for checkpoint in (run / "checkpoints").iterdir():
+        _truncate(checkpoint)
+    assert main(["train", "--resume", str(run)]) == 2
+    *warnings, error = capsys.readouterr().err.splitlines()
+    assert all(w.startswith("lirl: warning: skipping refused checkpoint") for w in warnings)
+    assert ["step_0000000200" in warnings[0], "step_0000000100" in warnings[1]] == [True, True]
+    assert error == f"lirl train: error: {run}: every checkpoint was refused"
