@@ -3,10 +3,13 @@ and falling back past refused checkpoints with one-line warnings."""
 
 from __future__ import annotations
 
+import errno
 import json
+import os
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from lirl.cli import main
@@ -80,3 +83,23 @@ def test_every_checkpoint_refused_is_exit_code_2_after_one_warning_each(
     assert all(w.startswith("lirl: warning: skipping refused checkpoint") for w in warnings)
     assert ["step_0000000200" in warnings[0], "step_0000000100" in warnings[1]] == [True, True]
     assert error == f"lirl train: error: {run}: every checkpoint was refused"
+
+
+def test_a_full_disk_stops_the_run_with_one_line_and_leaves_no_partial(
+    pendulum_run: Path,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    run = _copy(pendulum_run, tmp_path / "run")
+    shutil.rmtree(run / "checkpoints" / "step_0000000200")
+
+    def full_disk(*args: object, **kwargs: object) -> None:
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(np, "savez", full_disk)
+    assert main(["train", "--resume", str(run)]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no space left on device" in err
+    assert str(run / "checkpoints" / "step_0000000200") in err
+    assert _steps(run) == ["step_0000000100"]  # the earlier checkpoint, and no partial

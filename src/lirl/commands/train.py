@@ -156,6 +156,9 @@ def run(args: argparse.Namespace) -> int:
     except (DivergenceError, CheckpointError) as error:  # the run failed, not its input
         print(f"lirl train: {error}", file=sys.stderr)
         return 1
+    except OSError as error:  # a log write on a full disk; the checkpoints are untouched
+        print(f"lirl train: could not write to {out}: {error.strerror or error}", file=sys.stderr)
+        return 1
     print(
         f"trained {result.config.agent} to step {result.state.step}; "
         f"checkpoint {result.last_checkpoint}"
