@@ -90,11 +90,11 @@ def save_checkpoint(
     try:
         tmp.mkdir()
         files = _write_files(tmp, step, state, buffer_arrays)
+        for name in [*files, MANIFEST]:  # a delayed-allocation filesystem fails here
+            _fsync(tmp / name)
     except OSError as error:
         shutil.rmtree(tmp, ignore_errors=True)
         raise CheckpointError(f"could not write checkpoint {final}: {_why(error)}") from error
-    for name in [*files, MANIFEST]:
-        _fsync(tmp / name)
     if final.exists():  # a re-save of the same step (e.g. after resume)
         shutil.rmtree(final)
     os.replace(tmp, final)
