@@ -264,6 +264,15 @@ def restore_from(path: Path, restore: Callable[[Path], _T]) -> tuple[Path, _T]:
     raise CheckpointError(f"{path}: neither a checkpoint nor a run directory with checkpoints")
 
 
+def resolve_checkpoint(path: Path) -> Path:
+    """A run directory or a checkpoint directory → the checkpoint directory to load.
+
+    Only the manifest is checked here; a caller that loads the contents should
+    go through :func:`restore_from`, which also falls back past contents it refuses.
+    """
+    return restore_from(path, verify_checkpoint)[0]
+
+
 @contextmanager
 def refused_unless_it_fits(path: Path, what: str) -> Iterator[None]:
     """Turn a loaded state that does not fit (missing key, wrong shape, type or

@@ -38,6 +38,7 @@ RESUMABLE = frozenset(
     {
         "total_steps",
         "torch_threads",
+        "device",  # issue 10's RunConfig.device, where that field exists
         "vectorization",
         "eval_every",
         "eval_episodes",
