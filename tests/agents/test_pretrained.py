@@ -65,7 +65,7 @@ def test_a_policy_refuses_an_env_with_other_observations(
     other = EnvConfig.from_dict(
         {**other.to_dict(), "lidar": {**other.to_dict()["lidar"], "observed_beams": 16}}
     )
-    with pytest.raises(ValueError, match="the policy was trained on observations"):
+    with pytest.raises(ValueError, match="does not match this env"):
         controller.reset(CoverageEnv(other))
 
 
