@@ -6,6 +6,8 @@ import argparse
 import json
 from pathlib import Path
 
+from lirl.commands.world_options import add_world_options, world_config
+
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
@@ -17,7 +19,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     where = parser.add_mutually_exclusive_group(required=True)
     where.add_argument("--scenario", choices=["office", "warehouse", "outdoor"])
     where.add_argument("--map", type=Path, help="PNG or .npy map file")
-    parser.add_argument("--meters-per-pixel", type=float, default=None)
+    parser.add_argument(
+        "--meters-per-pixel", type=float, default=None, help="resolution of the --map file"
+    )
+    add_world_options(parser)
     parser.add_argument("--episodes", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=1)
@@ -34,17 +39,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from lirl.evaluation import report
     from lirl.evaluation.harness import EvalConfig, evaluate
-    from lirl.world.config import EnvConfig
 
-    if args.map is not None:
-        if args.meters_per_pixel is None:
-            raise ValueError("--map needs --meters-per-pixel")
-        env = EnvConfig.from_map_file(args.map, args.meters_per_pixel)
-    else:
-        env = EnvConfig.for_scenario(args.scenario)
     config = EvalConfig(
         agent=args.agent,
-        env=env,
+        env=world_config(args, args.scenario),
         episodes=args.episodes,
         seed=args.seed,
         workers=args.workers,

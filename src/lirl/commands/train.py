@@ -7,11 +7,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-SCENARIO_IDS = {
-    "office": "lirl/Office-v0",
-    "warehouse": "lirl/Warehouse-v0",
-    "outdoor": "lirl/Outdoor-v0",
-}
+from lirl.commands.world_options import add_world_options, uses_world_options, world_config
+from lirl.world.config import SCENARIO_NAMES
 
 
 def add_parser(subparsers: Any) -> None:
@@ -42,8 +39,11 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("--eval-every", type=int, default=10_000)
     parser.add_argument("--eval-episodes", type=int, default=1)
     parser.add_argument("--threads", type=int, default=1, help="torch threads")
-    parser.add_argument("--map", type=Path, help="map PNG (uses lirl/MapFile-v0)")
-    parser.add_argument("--meters-per-pixel", type=float, default=0.1)
+    parser.add_argument("--map", type=Path, help="PNG or .npy map file (instead of --scenario)")
+    parser.add_argument(
+        "--meters-per-pixel", type=float, default=None, help="resolution of the --map file"
+    )
+    add_world_options(parser)
     parser.add_argument("--no-progress", action="store_true")
     parser.set_defaults(func=run)
 
@@ -53,11 +53,17 @@ def build_config(args: argparse.Namespace) -> Any:
 
     from lirl.agents.config import RunConfig
 
-    env_id = SCENARIO_IDS.get(args.scenario, args.scenario)
+    env_id = args.scenario
     env_kwargs: dict[str, Any] = {}
-    if args.map is not None:
-        env_id = "lirl/MapFile-v0"
-        env_kwargs = {"map_path": str(args.map), "meters_per_pixel": args.meters_per_pixel}
+    if args.map is not None or args.scenario in SCENARIO_NAMES:
+        # The whole effective world goes into the run's config.json and checkpoints.
+        env_id = "lirl/Coverage-v0"
+        env_kwargs = {"config": world_config(args, args.scenario).to_dict()}
+    elif uses_world_options(args) or args.meters_per_pixel is not None:
+        raise ValueError(
+            f"--preset, --config, --coverage, --set and --meters-per-pixel set lirl's coverage "
+            f"worlds, not {args.scenario!r}"
+        )
     config = RunConfig(
         agent=args.agent,
         env_id=env_id,

@@ -19,6 +19,15 @@ ChangeKind = Literal["add", "remove"]
 ShapeKind = Literal["rectangle", "disc"]
 SCENARIO_NAMES = ("office", "warehouse", "outdoor")
 
+MAX_MAP_CELLS = 16_000_000
+"""Default refusal limit on a map's cells (4000×4000): a world keeps about a dozen arrays
+the map's size, so a 12000² map took 6.6 GB (issue 9 §5). ``max_map_cells`` raises it."""
+
+TIME_CAP_FACTOR = 4.0
+TIME_CAP_FLOOR = 3600.0
+"""``episode.max_time = None`` caps an episode at TIME_CAP_FACTOR × the ideal coverage time of
+the map's reachable area, never under TIME_CAP_FLOOR seconds (the fixed cap it replaces)."""
+
 
 def _require(condition: bool, message: str) -> None:
     if not condition:
@@ -167,11 +176,15 @@ class RewardConfig:
 
 @dataclass(frozen=True)
 class EpisodeConfig:
-    """Time step and the ends of an episode (termination at goal, truncation otherwise)."""
+    """Time step and the ends of an episode (termination at goal, truncation otherwise).
+
+    ``max_time = None`` scales the cap with the map (see :meth:`EnvConfig.scaled_time_cap`), so a
+    large map is never cut off before a good controller could finish it.
+    """
 
     dt: float = 0.5
     goal_coverage: float = 0.99
-    max_time: float = 3600.0
+    max_time: float | None = 3600.0
     max_stall_time: float = 300.0
 
     def __post_init__(self) -> None:
@@ -180,7 +193,8 @@ class EpisodeConfig:
             isinstance(self.goal_coverage, int | float) and 0 < self.goal_coverage <= 1,
             f"episode.goal_coverage must be in (0, 1], got {self.goal_coverage!r}",
         )
-        _positive("episode.max_time", self.max_time)
+        if self.max_time is not None:
+            _positive("episode.max_time", self.max_time)
         _positive("episode.max_stall_time", self.max_stall_time)
 
 
@@ -220,6 +234,17 @@ class ObstacleChange:
         )
 
 
+SECTIONS: dict[str, type] = {
+    "robot": RobotConfig,
+    "lidar": LidarConfig,
+    "coverage": CoverageConfig,
+    "observation": ObservationConfig,
+    "reward": RewardConfig,
+    "episode": EpisodeConfig,
+}
+"""The nested parts of an :class:`EnvConfig`, by field name."""
+
+
 @dataclass(frozen=True)
 class EnvConfig:
     """Everything that defines one coverage world; saved with every result.
@@ -227,6 +252,8 @@ class EnvConfig:
     The map comes from ``scenario`` (a built-in generator, fixed by
     ``map_seed``; ``None`` draws a fresh variant at every reset, for
     training) or from ``map_path`` (PNG or ``.npy``) at ``meters_per_pixel``.
+    Maps of more than ``max_map_cells`` cells (file pixels or world cells) are
+    refused before they are read.
     """
 
     scenario: str = "office"
@@ -242,6 +269,7 @@ class EnvConfig:
     reward: RewardConfig = field(default_factory=RewardConfig)
     episode: EpisodeConfig = field(default_factory=EpisodeConfig)
     changes: tuple[ObstacleChange, ...] = ()
+    max_map_cells: int = MAX_MAP_CELLS
 
     def __post_init__(self) -> None:
         if self.map_path is None:
@@ -267,6 +295,12 @@ class EnvConfig:
             self.map_seed is None or isinstance(self.map_seed, int),
             f"map_seed must be an integer or None, got {self.map_seed!r}",
         )
+        _require(
+            isinstance(self.max_map_cells, int)
+            and not isinstance(self.max_map_cells, bool)
+            and self.max_map_cells > 0,
+            f"max_map_cells must be a positive integer, got {self.max_map_cells!r}",
+        )
 
     @property
     def swath_width(self) -> float:
@@ -274,6 +308,17 @@ class EnvConfig:
         if self.coverage.mode == "mowing":
             return 2.0 * self.robot.tool_radius
         return 2.0 * self.coverage.sensing_range
+
+    def ideal_time(self, area: float) -> float:
+        """Seconds to cover ``area`` m² at full speed without overlap: area ÷ (swath · v_max).
+
+        The lower bound of every controller; the evaluation's T95 ÷ bound uses the same one.
+        """
+        return area / (self.swath_width * self.robot.max_linear_speed)
+
+    def scaled_time_cap(self, reachable_area: float) -> float:
+        """The time cap of ``episode.max_time = None`` for a map of this reachable area (m²)."""
+        return max(TIME_CAP_FLOOR, TIME_CAP_FACTOR * self.ideal_time(reachable_area))
 
     @classmethod
     def for_scenario(cls, name: str, **overrides: Any) -> EnvConfig:
@@ -290,6 +335,8 @@ class EnvConfig:
 
         The rl-cpp maps (0.0375 m per pixel, rooms of a few metres) are drawn
         for a vacuum-cleaner-sized robot, not for the office preset's scrubber.
+        Map files range from 5 m to 36 m and more, so the time cap scales with
+        the map (``MAP_FILE_EPISODE``).
         """
         values: dict[str, Any] = {
             "scenario": "mapfile",
@@ -299,6 +346,7 @@ class EnvConfig:
             "cell_size": meters_per_pixel,
             "robot": MAP_FILE_ROBOT,
             "lidar": MAP_FILE_LIDAR,
+            "episode": MAP_FILE_EPISODE,
         }
         values.update(overrides)
         return cls(**values)
@@ -309,16 +357,8 @@ class EnvConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> EnvConfig:
         """Inverse of :meth:`to_dict`, for configs saved with results and checkpoints."""
-        nested = {
-            "robot": RobotConfig,
-            "lidar": LidarConfig,
-            "coverage": CoverageConfig,
-            "observation": ObservationConfig,
-            "reward": RewardConfig,
-            "episode": EpisodeConfig,
-        }
         values = dict(data)
-        for key, kind in nested.items():
+        for key, kind in SECTIONS.items():
             if key in values and isinstance(values[key], dict):
                 values[key] = kind(**values[key])
         values["changes"] = tuple(
@@ -334,3 +374,4 @@ MAP_FILE_ROBOT = RobotConfig(
     radius=0.15, tool_radius=0.15, max_linear_speed=0.5, max_angular_speed=2.0
 )
 MAP_FILE_LIDAR = LidarConfig(beams=96, observed_beams=32, max_range=4.0)
+MAP_FILE_EPISODE = EpisodeConfig(max_time=None)

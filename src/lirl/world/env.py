@@ -9,7 +9,10 @@ reward is newly covered area plus the incremental total-variation term.
 from __future__ import annotations
 
 import bisect
+import dataclasses
+import functools
 import math
+from pathlib import Path
 from typing import Any, SupportsFloat
 
 import gymnasium as gym
@@ -20,7 +23,7 @@ from numpy.typing import NDArray
 from lirl.world import kernels, scenarios
 from lirl.world.config import EnvConfig
 from lirl.world.grid import GroundTruthMap, load_map
-from lirl.world.state import World
+from lirl.world.state import World, map_facts
 
 Observation = dict[str, Any]
 REWARD_TERMS = ("reward_area", "reward_tv", "reward_collision", "reward_step")
@@ -37,7 +40,9 @@ class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(self, config: EnvConfig | None = None, render_mode: str | None = None) -> None:
-        self.config = config if config is not None else EnvConfig.for_scenario("office")
+        config = config if config is not None else EnvConfig.for_scenario("office")
+        self._fixed_map = fixed_map(config)
+        self.config = with_time_cap(config, self._fixed_map)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']} or None, "
@@ -55,7 +60,6 @@ class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
             }
         )
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
-        self._fixed_map = self._load_fixed_map()
         self._changes = sorted(self.config.changes, key=lambda change: change.time)
         self._change_times = [change.time for change in self._changes]
         self._world: World | None = None
@@ -67,11 +71,16 @@ class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
     ) -> tuple[Observation, dict[str, Any]]:
         """Start an episode; ``options={"start_pose": (x, y, θ)}`` overrides the start."""
         super().reset(seed=seed)
+        config = self.config
         truth = self._fixed_map or scenarios.generate(
-            self.config.scenario, int(self.np_random.integers(2**31)), self.config.cell_size
+            config.scenario,
+            int(self.np_random.integers(2**31)),
+            config.cell_size,
+            config.max_map_cells,
         )
-        start = (options or {}).get("start_pose", self.config.start_pose)
-        self._world = World(self.config, truth, start, self.np_random)
+        start = (options or {}).get("start_pose", config.start_pose)
+        self._world = World(config, truth, start, self.np_random)
+        self._max_time = time_cap(config, truth)
         self._next_change = 0
         self._last_progress_time = 0.0
         self.path = [(self._world.pose[0], self._world.pose[1])]
@@ -114,7 +123,7 @@ class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
             self._last_progress_time = world.sim_time
         terminated = world.coverage >= episode.goal_coverage
         truncated = not terminated and (
-            world.sim_time >= episode.max_time - 1e-9
+            world.sim_time >= self._max_time - 1e-9
             or world.sim_time - self._last_progress_time >= episode.max_stall_time - 1e-9
         )
         info = self._info(outcome.collided, new_area, rewards)
@@ -133,15 +142,6 @@ class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
         if self._world is None:
             raise RuntimeError("call reset() before using the environment")
         return self._world
-
-    def _load_fixed_map(self) -> GroundTruthMap | None:
-        config = self.config
-        if config.map_path is not None:
-            assert config.meters_per_pixel is not None
-            return load_map(config.map_path, config.meters_per_pixel, config.cell_size)
-        if config.map_seed is not None:
-            return scenarios.generate(config.scenario, config.map_seed, config.cell_size)
-        return None
 
     def _apply_due_changes(self) -> None:
         world = self.world
@@ -177,3 +177,70 @@ class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
             "collided": collided,
             "pose": (float(world.pose[0]), float(world.pose[1]), float(world.pose[2])),
         }
+
+
+def fixed_map(config: EnvConfig) -> GroundTruthMap | None:
+    """The map every episode of ``config`` shares (``None``: a new one per reset), loaded once.
+
+    Loading, resampling and what the map determines (:func:`lirl.world.state.map_facts`)
+    are kept per process for the last few maps: an evaluation builds an environment per
+    episode, and a vector environment one per copy, on the same map.
+    """
+    if config.map_path is not None:
+        assert config.meters_per_pixel is not None
+        path = Path(config.map_path)
+        if not path.is_file():  # let the loader name the missing file
+            return load_map(path, config.meters_per_pixel, config.cell_size, config.max_map_cells)
+        stat = path.resolve().stat()
+        return _cached_file_map(
+            str(path.resolve()),
+            stat.st_mtime_ns,
+            stat.st_size,
+            config.meters_per_pixel,
+            config.cell_size,
+            config.max_map_cells,
+        )
+    if config.map_seed is not None:
+        return _cached_scenario_map(
+            config.scenario, config.map_seed, config.cell_size, config.max_map_cells
+        )
+    return None
+
+
+@functools.lru_cache(maxsize=4)
+def _cached_file_map(
+    path: str, mtime_ns: int, size: int, meters_per_pixel: float, cell: float, max_cells: int
+) -> GroundTruthMap:
+    # mtime and size are in the key so that a rewritten file is read again.
+    return load_map(path, meters_per_pixel, cell, max_cells)
+
+
+@functools.lru_cache(maxsize=4)
+def _cached_scenario_map(name: str, seed: int, cell: float, max_cells: int) -> GroundTruthMap:
+    return scenarios.generate(name, seed, cell, max_cells)
+
+
+def time_cap(config: EnvConfig, truth_map: GroundTruthMap) -> float:
+    """Simulated seconds an episode on ``truth_map`` may last.
+
+    ``episode.max_time``, or for ``None`` a cap that scales with the reachable area of the
+    map's largest drivable region, where random starts lie (:meth:`EnvConfig.scaled_time_cap`).
+    """
+    if config.episode.max_time is not None:
+        return config.episode.max_time
+    return config.scaled_time_cap(map_facts(truth_map, config).largest_reachable_area)
+
+
+def with_time_cap(config: EnvConfig, truth_map: GroundTruthMap | None) -> EnvConfig:
+    """``config`` with ``episode.max_time`` resolved for a fixed map (left as is without one)."""
+    if truth_map is None:
+        return config
+    episode = dataclasses.replace(config.episode, max_time=time_cap(config, truth_map))
+    return dataclasses.replace(config, episode=episode)
+
+
+def effective_config(config: EnvConfig) -> EnvConfig:
+    """The config an environment of ``config`` runs with: what results should record."""
+    if config.episode.max_time is not None:
+        return config
+    return with_time_cap(config, fixed_map(config))

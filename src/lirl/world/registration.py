@@ -1,4 +1,4 @@
-"""Gymnasium ids for the built-in scenarios and for map files."""
+"""Gymnasium ids for the built-in scenarios, for map files and for any configured world."""
 
 from __future__ import annotations
 
@@ -30,6 +30,16 @@ def make_map_file_env(
     return CoverageEnv(config, render_mode=render_mode)
 
 
+def make_configured_env(config: dict[str, Any] | Any, render_mode: str | None = None) -> Any:
+    """Any world, from an :class:`EnvConfig` or its ``to_dict()`` (what ``lirl train`` saves)."""
+    from lirl.world.config import EnvConfig
+    from lirl.world.env import CoverageEnv
+
+    if isinstance(config, dict):
+        config = EnvConfig.from_dict(config)
+    return CoverageEnv(config, render_mode=render_mode)
+
+
 def register_envs() -> None:
     """Register every id once; importing :mod:`lirl` calls this."""
     for env_id, scenario in ENV_IDS.items():
@@ -42,4 +52,8 @@ def register_envs() -> None:
     if "lirl/MapFile-v0" not in gymnasium.registry:
         gymnasium.register(
             id="lirl/MapFile-v0", entry_point="lirl.world.registration:make_map_file_env"
+        )
+    if "lirl/Coverage-v0" not in gymnasium.registry:
+        gymnasium.register(
+            id="lirl/Coverage-v0", entry_point="lirl.world.registration:make_configured_env"
         )

@@ -17,13 +17,14 @@ from numpy.typing import NDArray
 from scipy import ndimage
 
 from lirl.world.config import (
+    MAX_MAP_CELLS,
     CoverageConfig,
     EnvConfig,
     EpisodeConfig,
     LidarConfig,
     RobotConfig,
 )
-from lirl.world.grid import GroundTruthMap, uniform_terrain
+from lirl.world.grid import GroundTruthMap, check_map_size, uniform_terrain
 
 CANONICAL_SEEDS = {"office": 1, "warehouse": 2, "outdoor": 3}
 
@@ -147,7 +148,7 @@ def _split(
     return cuts
 
 
-def generate_office(rng: np.random.Generator, cell: float, size: float = 50.0) -> GroundTruthMap:
+def generate_office(rng: np.random.Generator, cell: float, size: float) -> GroundTruthMap:
     """Map1-like office (50×50 m): a cross of corridors, rooms off them with doors, furniture."""
     canvas = Canvas(size, size, cell)
     canvas.border(WALL)
@@ -181,9 +182,7 @@ def generate_office(rng: np.random.Generator, cell: float, size: float = 50.0) -
     return GroundTruthMap(canvas.grid, cell, uniform_terrain(canvas.grid.shape))
 
 
-def generate_warehouse(
-    rng: np.random.Generator, cell: float, size: float = 100.0
-) -> GroundTruthMap:
+def generate_warehouse(rng: np.random.Generator, cell: float, size: float) -> GroundTruthMap:
     """Map2-like warehouse (100×100 m): irregular rack rows, pallets, pillars in open space."""
     canvas = Canvas(size, size, cell)
     canvas.border(0.4)
@@ -226,7 +225,7 @@ def _smooth_field(
     return (field - field.mean()) / (field.std() + 1e-12)
 
 
-def generate_outdoor(rng: np.random.Generator, cell: float, size: float = 200.0) -> GroundTruthMap:
+def generate_outdoor(rng: np.random.Generator, cell: float, size: float) -> GroundTruthMap:
     """Map3-like outdoor area (200×200 m): ponds, rocks, trees, ruins and terrain classes."""
     canvas = Canvas(size, size, cell)
     canvas.border(0.5)
@@ -265,8 +264,9 @@ def generate_outdoor(rng: np.random.Generator, cell: float, size: float = 200.0)
 
 @dataclass(frozen=True)
 class Scenario:
-    generate: Callable[[np.random.Generator, float], GroundTruthMap]
+    generate: Callable[[np.random.Generator, float, float], GroundTruthMap]
     config: EnvConfig
+    size: float  # metres a side
 
 
 def _presets() -> dict[str, Scenario]:
@@ -300,9 +300,9 @@ def _presets() -> dict[str, Scenario]:
         episode=EpisodeConfig(dt=0.5, max_time=7200.0, max_stall_time=300.0),
     )
     return {
-        "office": Scenario(generate_office, office),
-        "warehouse": Scenario(generate_warehouse, warehouse),
-        "outdoor": Scenario(generate_outdoor, outdoor),
+        "office": Scenario(generate_office, office, 50.0),
+        "warehouse": Scenario(generate_warehouse, warehouse, 100.0),
+        "outdoor": Scenario(generate_outdoor, outdoor, 200.0),
     }
 
 
@@ -315,6 +315,9 @@ def preset(name: str) -> EnvConfig:
     return SCENARIOS[name].config
 
 
-def generate(name: str, seed: int, cell: float) -> GroundTruthMap:
+def generate(name: str, seed: int, cell: float, max_cells: int = MAX_MAP_CELLS) -> GroundTruthMap:
     """The map of scenario ``name`` drawn with ``seed`` at ``cell`` metres per cell."""
-    return SCENARIOS[name].generate(np.random.default_rng(seed), cell)
+    scenario = SCENARIOS[name]
+    side = round(scenario.size / cell)
+    check_map_size(f"the {name} map at cell_size {cell} m", (side, side), max_cells)
+    return scenario.generate(np.random.default_rng(seed), cell, scenario.size)

@@ -10,6 +10,7 @@ for the simulator and for scoring only.
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -19,7 +20,7 @@ from scipy import ndimage
 
 from lirl.world import kernels
 from lirl.world.config import EnvConfig, ObstacleChange
-from lirl.world.grid import GroundTruthMap
+from lirl.world.grid import GroundTruthMap, edge_ring
 
 EIGHT_CONNECTED = np.ones((3, 3), dtype=bool)
 
@@ -43,13 +44,13 @@ def feasible_centres(obstacles: NDArray[np.bool_], cell: float, radius: float) -
 
 def reachable_cells(
     obstacles: NDArray[np.bool_],
-    feasible: NDArray[np.uint8],
+    component: NDArray[np.bool_],
     start_cell: tuple[int, int],
     cell: float,
     reach: float,
     line_of_sight: bool,
 ) -> NDArray[np.uint8]:
-    """Free cells within ``reach`` − cell/2 of a feasible cell the robot can drive to.
+    """Free cells within ``reach`` − cell/2 of a cell of ``component``, the robot's drivable region.
 
     Mowing: ``reach`` is the tool radius. Exploration: the sensing range,
     restricted to the free region connected to the start (the sensor cannot
@@ -60,8 +61,6 @@ def reachable_cells(
     only a robot standing exactly on a cell centre ever paints — 3.4 % of the
     office's floor, which made its 99 % goal unattainable.
     """
-    labels, _ = ndimage.label(feasible, structure=EIGHT_CONNECTED)
-    component = labels == labels[start_cell]
     distance = ndimage.distance_transform_edt(~component) * cell
     reachable = (distance <= reach - 0.5 * cell) & ~obstacles
     if line_of_sight:
@@ -70,22 +69,87 @@ def reachable_cells(
     return reachable.astype(np.uint8)
 
 
-def random_start_pose(
-    feasible: NDArray[np.uint8], cell: float, radius: float, rng: np.random.Generator
-) -> NDArray[np.float64]:
-    """A uniformly drawn cell centre of the largest drivable region, with any heading."""
-    labels, count = ndimage.label(feasible, structure=EIGHT_CONNECTED)
-    if count == 0:
-        raise ValueError(
-            f"the map has no place where the robot fits: every free cell is closer than its "
-            f"radius ({radius} m) plus the grid margin ({collision_margin(cell):.2f} m) "
-            "to an obstacle"
-        )
-    sizes = np.bincount(labels.ravel())[1:]
-    rows, cols = np.nonzero(labels == 1 + int(np.argmax(sizes)))
-    pick = int(rng.integers(len(rows)))
-    heading = float(rng.uniform(-np.pi, np.pi))
-    return np.array([(cols[pick] + 0.5) * cell, (rows[pick] + 0.5) * cell, heading])
+def coverage_reach(config: EnvConfig) -> tuple[float, bool]:
+    """How far from its centre the robot covers, and whether only in line of sight."""
+    if config.coverage.mode == "mowing":
+        return config.robot.tool_radius, False
+    return config.coverage.sensing_range, True
+
+
+class MapFacts:
+    """What a fixed map determines for one robot and coverage reach, computed once.
+
+    Feasibility (a distance transform), the drivable regions (a labelling) and
+    the reachable area of a region (another transform) depend only on the map,
+    the robot's radius and the coverage reach; recomputing them at every reset
+    took a 12000² map 70 s (issue 9 §5). :func:`map_facts` shares one per map
+    among every episode and environment of a process. The arrays are shared:
+    a world that changes its map (§4.3.3) replaces them with its own.
+    """
+
+    def __init__(
+        self, truth_map: GroundTruthMap, radius: float, reach: float, line_of_sight: bool
+    ) -> None:
+        self.cell = truth_map.cell_size
+        self.radius = radius
+        self.reach = reach
+        self.line_of_sight = line_of_sight
+        self.obstacles = truth_map.obstacles
+        self.truth = truth_map.obstacles.astype(np.uint8)
+        self.feasible = feasible_centres(truth_map.obstacles, self.cell, radius)
+        self.labels, count = ndimage.label(self.feasible, structure=EIGHT_CONNECTED)
+        if count == 0:
+            raise ValueError(
+                f"the map has no place where the robot fits: every free cell is closer than its "
+                f"radius ({radius} m) plus the grid margin ({collision_margin(self.cell):.2f} m) "
+                "to an obstacle"
+            )
+        sizes = np.bincount(self.labels.ravel())[1:]
+        self.largest_region = 1 + int(np.argmax(sizes))
+        self._start_cells = np.flatnonzero(self.labels == self.largest_region)
+        self._reachable: dict[int, NDArray[np.uint8]] = {}
+
+    def random_start_pose(self, rng: np.random.Generator) -> NDArray[np.float64]:
+        """A uniformly drawn cell centre of the largest drivable region, with any heading."""
+        index = int(self._start_cells[int(rng.integers(len(self._start_cells)))])
+        row, col = divmod(index, self.labels.shape[1])
+        heading = float(rng.uniform(-np.pi, np.pi))
+        return np.array([(col + 0.5) * self.cell, (row + 0.5) * self.cell, heading])
+
+    def reachable(self, start_cell: tuple[int, int]) -> NDArray[np.uint8]:
+        """The reachable area from ``start_cell``'s region, computed once per region."""
+        region = int(self.labels[start_cell])
+        if region not in self._reachable:
+            self._reachable[region] = reachable_cells(
+                self.obstacles,
+                self.labels == region,
+                start_cell,
+                self.cell,
+                self.reach,
+                self.line_of_sight,
+            )
+        return self._reachable[region]
+
+    @property
+    def largest_reachable_area(self) -> float:
+        """Reachable area (m²) of the largest drivable region, where random starts lie."""
+        rows, cols = np.unravel_index(self._start_cells[0], self.labels.shape)
+        return float(self.reachable((int(rows), int(cols))).sum()) * self.cell * self.cell
+
+
+_FACTS: weakref.WeakKeyDictionary[GroundTruthMap, dict[tuple[float, float, bool], MapFacts]] = (
+    weakref.WeakKeyDictionary()
+)
+
+
+def map_facts(truth_map: GroundTruthMap, config: EnvConfig) -> MapFacts:
+    """The :class:`MapFacts` of ``truth_map`` for ``config``'s robot, cached by the map."""
+    reach, line_of_sight = coverage_reach(config)
+    key = (config.robot.radius, reach, line_of_sight)
+    per_map = _FACTS.setdefault(truth_map, {})
+    if key not in per_map:
+        per_map[key] = MapFacts(truth_map, *key)
+    return per_map[key]
 
 
 def build_pyramid(
@@ -163,19 +227,20 @@ class World:
     ) -> None:
         self.config = config
         self.cell_size = truth_map.cell_size
-        self.truth = truth_map.obstacles.astype(np.uint8)
+        facts = map_facts(truth_map, config)
+        # Shared with every world on this map: apply_change replaces, never writes, them.
+        self.truth = facts.truth
+        self.feasible = facts.feasible
         self.speed_factor = np.ascontiguousarray(truth_map.speed_factor, dtype=np.float32)
         self.collision_margin = collision_margin(self.cell_size)
         self.swath_width = config.swath_width
-        robot = config.robot
-        self.feasible = feasible_centres(truth_map.obstacles, self.cell_size, robot.radius)
         if start_pose is None:
-            self.pose = random_start_pose(self.feasible, self.cell_size, config.robot.radius, rng)
+            self.pose = facts.random_start_pose(rng)
         else:
             self.pose = np.array([float(v) for v in start_pose], dtype=np.float64)
             self._check_start()
         self.start_cell = self.cell_of(self.pose[0], self.pose[1])
-        self._update_reachable()
+        self._set_reachable(facts.reachable(self.start_cell))
         shape = self.truth.shape
         self.covered = np.zeros(shape, dtype=np.uint8)
         self.known_obstacle = np.zeros(shape, dtype=np.uint8)
@@ -233,19 +298,9 @@ class World:
                 f"{needed:.2f} m clearance from its centre"
             )
 
-    def _update_reachable(self) -> None:
-        coverage = self.config.coverage
-        mowing = coverage.mode == "mowing"
-        reach = self.config.robot.tool_radius if mowing else coverage.sensing_range
-        self.reachable = reachable_cells(
-            self.truth.astype(bool),
-            self.feasible,
-            self.start_cell,
-            self.cell_size,
-            reach,
-            line_of_sight=not mowing,
-        )
-        self.reachable_cells = int(self.reachable.sum())
+    def _set_reachable(self, reachable: NDArray[np.uint8]) -> None:
+        self.reachable = reachable
+        self.reachable_cells = int(reachable.sum())
         if self.reachable_cells == 0:
             raise ValueError("no free area is reachable from the start pose")
 
@@ -347,6 +402,7 @@ class World:
         from scratch: changes are rare, so exactness beats speed here.
         """
         mask = self._shape_mask(change)
+        self.truth = self.truth.copy()  # the unchanged map's arrays are shared
         if change.kind == "add":
             ys, xs = self._cell_centres()
             x, y, _ = self.pose
@@ -357,12 +413,19 @@ class World:
             self.truth[mask] = 1
             self.covered[mask] = 0
         else:
+            mask &= ~edge_ring(mask.shape)  # the map's edge stays a wall
             self.truth[mask] = 0
-        self.feasible = feasible_centres(
-            self.truth.astype(bool), self.cell_size, self.config.robot.radius
-        )
+        obstacles = self.truth.astype(bool)
+        self.feasible = feasible_centres(obstacles, self.cell_size, self.config.robot.radius)
         self.start_cell = self.cell_of(self.pose[0], self.pose[1])
-        self._update_reachable()
+        labels, _ = ndimage.label(self.feasible, structure=EIGHT_CONNECTED)
+        reach, line_of_sight = coverage_reach(self.config)
+        component = labels == labels[self.start_cell]
+        self._set_reachable(
+            reachable_cells(
+                obstacles, component, self.start_cell, self.cell_size, reach, line_of_sight
+            )
+        )
         self.covered &= self.reachable
         self.covered_cells = int(self.covered.sum())
         self.frontier = recompute_frontier(self.covered, self.known_obstacle)
