@@ -37,6 +37,8 @@ from lirl.world.config import (
         (lambda: EnvConfig(scenario="moon"), "scenario"),
         (lambda: EnvConfig(map_path="x.png"), "meters_per_pixel"),
         (lambda: EnvConfig(start_pose=(1.0, 2.0)), "start_pose"),  # type: ignore[arg-type]
+        (lambda: EnvConfig(max_map_cells=0), "max_map_cells"),
+        (lambda: EpisodeConfig(max_time=-1.0), "episode.max_time"),
         (lambda: ObstacleChange(10.0, "add", "disc", (1.0, 2.0)), "change.geometry"),
         (lambda: ObstacleChange(10.0, "melt", "disc", (1.0, 2.0, 1.0)), "change.kind"),
     ],
@@ -51,6 +53,9 @@ def test_config_round_trips_through_a_dict() -> None:
         "warehouse", changes=(ObstacleChange(30.0, "add", "rectangle", (10.0, 10.0, 2.0, 3.0)),)
     )
     assert EnvConfig.from_dict(config.to_dict()) == config
+    map_file = EnvConfig.from_map_file("/maps/room.png", 0.05)
+    assert map_file.episode.max_time is None  # the cap scales with the map
+    assert EnvConfig.from_dict(map_file.to_dict()) == map_file
 
 
 def test_office_preset_has_the_paper_scale_ideal_time() -> None:

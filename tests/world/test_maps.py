@@ -8,9 +8,11 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from lirl.world.config import EnvConfig
+from lirl.world.config import EnvConfig, ObstacleChange
 from lirl.world.env import CoverageEnv
 from lirl.world.grid import load_map, read_map_file, resample_obstacles
+
+from .conftest import small_config, walled_room
 
 SHARED_MAPS = Path(__file__).resolve().parents[3] / "shared" / "maps" / "rl-cpp"
 
@@ -96,3 +98,105 @@ def test_every_shared_map_loads_and_resets() -> None:
         obs, info = env.reset(seed=0)
         assert 0.0 < info["coverage"] <= 1.0, path.name
         assert env.world.reachable_area > 1.0, path.name
+
+
+def test_sixteen_bit_png_is_thresholded_in_its_own_range(tmp_path: Path) -> None:
+    """``convert("L")`` clipped I;16 at 255, so grey 10000 of 65535 read as free (issue 9 §5)."""
+    pixels = np.full((12, 16), 65535, dtype=np.uint16)
+    pixels[3, 4] = 10000
+    pixels[5, 6] = 192 * 257 - 1  # just darker than the free level
+    pixels[7, 8] = 192 * 257  # the free level itself
+    Image.fromarray(pixels).save(tmp_path / "deep.png")
+    with Image.open(tmp_path / "deep.png") as image:
+        assert image.mode == "I;16"
+    grid = read_map_file(tmp_path / "deep.png")
+    assert grid[3, 4] and grid[5, 6] and not grid[7, 8] and grid.sum() == 2
+
+
+def test_an_unsupported_pixel_mode_is_refused_by_name(tmp_path: Path) -> None:
+    Image.fromarray(np.ones((8, 8), dtype=np.float32)).save(tmp_path / "float.tif")
+    with pytest.raises(ValueError, match="pixel mode 'F'"):
+        read_map_file(tmp_path / "float.tif")
+
+
+@pytest.mark.parametrize("suffix", [".npy", ".png"])
+def test_a_map_above_the_cell_limit_is_refused_with_how_to_raise_it(
+    tmp_path: Path, suffix: str
+) -> None:
+    path = tmp_path / f"big{suffix}"
+    pixels = np.full((60, 50), 255, dtype=np.uint8)
+    np.save(path, pixels) if suffix == ".npy" else Image.fromarray(pixels).save(path)
+    with pytest.raises(ValueError, match=r"3,000 cells.*--set max_map_cells=3000"):
+        read_map_file(path, max_cells=2999)
+    assert read_map_file(path, max_cells=3000).shape == (60, 50)
+
+
+def test_the_cell_limit_counts_the_resampled_world(tmp_path: Path) -> None:
+    np.save(tmp_path / "m.npy", np.zeros((20, 20), dtype=np.uint8))
+    with pytest.raises(ValueError, match="cell_size 0.01 m.*200×200 = 40,000 cells"):
+        load_map(tmp_path / "m.npy", 0.1, 0.01, max_cells=10_000)
+
+
+def test_the_cell_limit_reaches_the_environment(room_file: Path) -> None:
+    with pytest.raises(ValueError, match="max_map_cells"):
+        CoverageEnv(EnvConfig.from_map_file(room_file, 0.1, max_map_cells=100))
+    with pytest.raises(ValueError, match="office map .* max_map_cells"):
+        CoverageEnv(EnvConfig.for_scenario("office", max_map_cells=1000))
+
+
+def test_a_decompression_bomb_is_a_clear_error(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    Image.fromarray(np.full((30, 30), 255, dtype=np.uint8)).save(tmp_path / "bomb.png")
+    monkeypatch.setattr(Image, "MAX_IMAGE_PIXELS", 100)  # 900 px > 2 × 100: Pillow refuses
+    with pytest.raises(ValueError, match="bomb.png.*too large for Pillow"):
+        read_map_file(tmp_path / "bomb.png")
+
+
+def test_a_fixed_map_is_analysed_once_for_all_resets_and_envs(
+    room_file: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Distance transform and labelling run once per map, not at every reset (issue 9 §5)."""
+    from lirl.world import state
+
+    calls = []
+    original = state.feasible_centres
+
+    def counting(*args: object) -> object:
+        calls.append(1)
+        return original(*args)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(state, "feasible_centres", counting)
+    config = small_config(room_file)  # a new file of this test: nothing cached yet
+    first, second = CoverageEnv(config), CoverageEnv(config)
+    for seed in range(3):
+        first.reset(seed=seed)
+        second.reset(seed=seed)
+    assert len(calls) == 1
+    assert first.world.feasible is second.world.feasible
+    assert first.world.pose.tolist() == second.world.pose.tolist()
+
+
+def test_a_rewritten_map_file_is_read_again(tmp_path: Path) -> None:
+    path = tmp_path / "m.npy"
+    np.save(path, walled_room())
+    env = CoverageEnv(small_config(path))
+    env.reset(seed=0)
+    grid = walled_room()
+    grid[10:20, 10:20] = 1
+    np.save(path, grid)
+    changed = CoverageEnv(small_config(path))
+    changed.reset(seed=0)
+    assert changed.world.truth[15, 15] == 1 and env.world.truth[15, 15] == 0
+
+
+def test_a_change_during_an_episode_leaves_the_shared_map_alone(room_file: Path) -> None:
+    block = ObstacleChange(time=0.0, kind="add", shape="rectangle", geometry=(5.0, 1.0, 2.0, 3.0))
+    changing = CoverageEnv(small_config(room_file, changes=(block,)))
+    changing.reset(seed=0, options={"start_pose": (2.0, 3.0, 0.0)})
+    changing.step(np.zeros(2, dtype=np.float32))
+    assert changing.world.truth[20, 60] == 1
+    plain = CoverageEnv(small_config(room_file))
+    plain.reset(seed=0, options={"start_pose": (2.0, 3.0, 0.0)})
+    assert plain.world.truth[20, 60] == 0
+    assert plain.world.feasible[20, 60] == 1

@@ -170,6 +170,10 @@ def _flatten(data: Mapping[str, Any]) -> dict[str, Any]:
             for field_name, item in value.items():
                 key = f"{name}.{field_name}"
                 values[key] = convert(key, _field_type(key), item)
+        elif isinstance(value, dict):
+            close = difflib.get_close_matches(name, list(SECTIONS), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ValueError(f"unknown config section {name!r}{hint} (sections: {list(SECTIONS)})")
         else:
             values[name] = convert(name, _field_type(name), value)
     return values
