@@ -23,7 +23,7 @@ MAX_MAP_CELLS = 16_000_000
 """Default refusal limit on a map's cells (4000×4000): a world keeps about a dozen arrays
 the map's size, so a 12000² map took 6.6 GB (issue 9 §5). ``max_map_cells`` raises it."""
 
-TIME_CAP_FACTOR = 4.0
+TIME_CAP_FACTOR = 8.0
 TIME_CAP_FLOOR = 3600.0
 """``episode.max_time = None`` caps an episode at TIME_CAP_FACTOR × the ideal coverage time of
 the map's reachable area, never under TIME_CAP_FLOOR seconds (the fixed cap it replaces)."""
