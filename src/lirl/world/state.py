@@ -91,7 +91,6 @@ class MapFacts:
         self, truth_map: GroundTruthMap, radius: float, reach: float, line_of_sight: bool
     ) -> None:
         self.cell = truth_map.cell_size
-        self.radius = radius
         self.reach = reach
         self.line_of_sight = line_of_sight
         self.obstacles = truth_map.obstacles
