@@ -13,11 +13,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-SCENARIO_IDS = {
-    "office": "lirl/Office-v0",
-    "warehouse": "lirl/Warehouse-v0",
-    "outdoor": "lirl/Outdoor-v0",
-}
+from lirl.commands.world_options import add_world_options, uses_world_options, world_config
+from lirl.world.config import SCENARIO_NAMES
 
 # Flag → the config paths it sets; --scenario/--map, --async-envs and --no-progress
 # are built in _typed_settings.
@@ -34,7 +31,7 @@ FLAG_PATHS: dict[str, tuple[str, ...]] = {
     "--eval-episodes": ("eval_episodes",),
     "--threads": ("torch_threads",),
 }
-ENV_FLAGS = "--scenario/--map"
+ENV_FLAGS = "--scenario/--map/--preset/--config/--coverage/--set"
 NEW_RUN_DEFAULTS: dict[str, Any] = {"eval_episodes": 1}  # one episode keeps evaluation cheap
 
 
@@ -70,8 +67,9 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("--eval-every", type=int, help="default 10000")
     parser.add_argument("--eval-episodes", type=int, help="default 1")
     parser.add_argument("--threads", type=int, help="torch threads (default 1)")
-    parser.add_argument("--map", type=Path, help="map PNG (uses lirl/MapFile-v0)")
-    parser.add_argument("--meters-per-pixel", type=float, default=0.1)
+    parser.add_argument("--map", type=Path, help="PNG or .npy map file (instead of --scenario)")
+    parser.add_argument("--meters-per-pixel", type=float, help="resolution of the --map file")
+    add_world_options(parser)
     parser.add_argument(
         "--curriculum",
         metavar="default|FILE",
@@ -107,26 +105,36 @@ def add_parser(subparsers: Any) -> None:
     parser.set_defaults(func=run)
 
 
-def _environment(args: argparse.Namespace) -> tuple[str, dict[str, Any]] | None:
-    """(env id, env kwargs) of --map or --scenario; None when neither was typed."""
-    if args.map is not None:
-        return "lirl/MapFile-v0", {
-            "map_path": str(args.map),
-            "meters_per_pixel": args.meters_per_pixel,
-        }
-    if args.scenario is not None:
-        return SCENARIO_IDS.get(args.scenario, args.scenario), {}
-    return None
+def _environment(
+    args: argparse.Namespace, default_scenario: str | None
+) -> tuple[str, dict[str, Any]] | None:
+    """(env id, env kwargs) of --scenario / --map and the world options; None when none was
+    typed and there is no ``default_scenario`` (a resume keeps its saved world)."""
+    typed = args.map is not None or args.scenario is not None or uses_world_options(args)
+    scenario = args.scenario or default_scenario
+    if not typed and scenario is None:
+        return None
+    if args.map is not None or scenario in SCENARIO_NAMES:
+        # The whole effective world goes into the run's config.json and checkpoints.
+        return "lirl/Coverage-v0", {"config": world_config(args, scenario).to_dict()}
+    if uses_world_options(args) or args.meters_per_pixel is not None:
+        raise ValueError(
+            f"--preset, --config, --coverage, --set and --meters-per-pixel set lirl's coverage "
+            f"worlds, not {scenario!r}"
+        )
+    return str(scenario), {}
 
 
-def _typed_settings(args: argparse.Namespace) -> dict[str, Any]:
+def _typed_settings(
+    args: argparse.Namespace, default_scenario: str | None = None
+) -> dict[str, Any]:
     """Config path → value for every flag typed on the command line."""
     typed: dict[str, Any] = {}
     for flag, paths in FLAG_PATHS.items():
         value = getattr(args, flag.removeprefix("--").replace("-", "_"))
         if value is not None:
             typed.update(dict.fromkeys(paths, value))
-    environment = _environment(args)
+    environment = _environment(args, default_scenario)
     if environment is not None:
         typed["env_id"], typed["env_kwargs"] = environment
     if args.async_envs:
@@ -154,7 +162,8 @@ def build_config(args: argparse.Namespace) -> Any:
     """The config of a new run: defaults, then every typed flag."""
     from lirl.agents.config import RunConfig, with_changes
 
-    config = with_changes(RunConfig(), {**NEW_RUN_DEFAULTS, **_typed_settings(args)})
+    typed = _typed_settings(args, default_scenario="office")
+    config = with_changes(RunConfig(), {**NEW_RUN_DEFAULTS, **typed})
     return with_changes(config, _lever_settings(args, config))
 
 
