@@ -13,12 +13,14 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any, Literal, TypeVar
+from typing import Any, Literal, TypeVar, get_args
 
 # One set of validators for every config in lirl.
 from lirl.world.config import _positive, _require
 
 AgentName = Literal["sac", "ddpg", "ppo"]
+AGENT_NAMES: tuple[str, ...] = get_args(AgentName)
+DeviceName = Literal["auto", "cpu", "cuda"]
 QTarget = Literal["twin_q", "value", "paper"]
 NoiseKind = Literal["gaussian", "ou"]
 
@@ -185,13 +187,18 @@ class RunConfig:
     log_every: int = 1_000
     torch_threads: int = 1
     progress: bool = True
+    device: DeviceName = "auto"  # networks and updates; "auto" is CUDA when present
+    max_seconds: float | None = None  # wall-clock limit of this call, besides total_steps
+    mirror: bool = False  # mirror each sampled transition left–right with p = ½ (symmetry.py)
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
     sac: SACConfig = field(default_factory=SACConfig)
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
 
     def __post_init__(self) -> None:
-        _require(self.agent in ("sac", "ddpg", "ppo"), f"agent must be sac|ddpg|ppo: {self.agent}")
+        _require(
+            self.agent in AGENT_NAMES, f"agent must be one of {'|'.join(AGENT_NAMES)}: {self.agent}"
+        )
         _positive_int("total_steps", self.total_steps)
         _positive_int("n_envs", self.n_envs)
         _require(
@@ -212,6 +219,12 @@ class RunConfig:
         _positive_int("keep_checkpoints", self.keep_checkpoints)
         _positive_int("log_every", self.log_every)
         _positive_int("torch_threads", self.torch_threads)
+        _require(
+            self.device in ("auto", "cpu", "cuda"),
+            f"device must be auto, cpu or cuda, got {self.device!r}",
+        )
+        if self.max_seconds is not None:
+            _positive("max_seconds", self.max_seconds)
 
 
 def config_to_dict(config: RunConfig) -> dict[str, Any]:

@@ -16,6 +16,7 @@ import torch
 
 from lirl.agents.checkpoint import load_checkpoint, resolve_checkpoint
 from lirl.agents.config import RunConfig, config_from_dict
+from lirl.agents.device import resolve_device
 from lirl.agents.factory import Agent, make_agent, make_env
 
 
@@ -49,13 +50,15 @@ def _batch(observation: Any) -> Any:
     return np.asarray(observation)[None]
 
 
-def load_agent(path: str | Path) -> tuple[Agent, RunConfig]:
-    """The agent of a checkpoint (or of a run directory's latest good checkpoint)."""
+def load_agent(path: str | Path, device: str = "cpu") -> tuple[Agent, RunConfig]:
+    """The agent of a checkpoint (or of a run directory's latest good checkpoint) on
+    ``device``, whichever device it was trained on; one observation at a time acts
+    fastest on the CPU, hence the default."""
     state, _ = load_checkpoint(resolve_checkpoint(Path(path)), with_buffer=False)
     config = config_from_dict(state["config"])
     env = make_env(config)
     try:
-        agent = make_agent(config, env.observation_space, env.action_space)
+        agent = make_agent(config, env.observation_space, env.action_space, resolve_device(device))
     finally:
         env.close()
     agent.load_state_dict(state["agent"])

@@ -38,8 +38,10 @@ class DDPG:
         encoder_config: EncoderConfig | None = None,
         n_envs: int = 1,
         seed: int = 0,
+        device: str | torch.device = "cpu",
     ) -> None:
         self.config = cfg = config or DDPGConfig()
+        self.device = torch.device(device)
         self.encoder = make_encoder(observation_space, encoder_config or EncoderConfig())
         feat = int(self.encoder.feature_dim)
         self.critic = EnsembleQ(feat, action_dim, cfg.hidden, members=1)
@@ -47,6 +49,7 @@ class DDPG:
         self.online = nn.ModuleDict(
             {"encoder": self.encoder, "critic": self.critic, "actor": self.actor}
         )
+        self.online.to(self.device)
         self.target = copy.deepcopy(self.online).requires_grad_(False)
         self.optimizer = torch.optim.Adam(
             [
@@ -73,7 +76,7 @@ class DDPG:
 
     @torch.no_grad()
     def act(self, obs: Any, deterministic: bool = False) -> np.ndarray:
-        action = self.actor(self.encoder(to_tensor(obs))).numpy()
+        action = self.actor(self.encoder(to_tensor(obs, self.device))).cpu().numpy()
         if deterministic:
             return action
         noise = self.noise.sample()[: len(action)]

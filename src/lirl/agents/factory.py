@@ -6,9 +6,11 @@ from typing import Any, Protocol
 
 import gymnasium as gym
 import numpy as np
+import torch
 
 import lirl  # noqa: F401  (registers the lirl/* ids)
 from lirl.agents.config import RunConfig
+from lirl.agents.device import resolve_device
 
 
 class Agent(Protocol):
@@ -47,18 +49,24 @@ def action_dim(space: gym.Space[Any]) -> int:
 
 
 def make_agent(
-    config: RunConfig, observation_space: gym.Space[Any], action_space: gym.Space[Any]
+    config: RunConfig,
+    observation_space: gym.Space[Any],
+    action_space: gym.Space[Any],
+    device: torch.device | None = None,
 ) -> Any:
-    """A fresh SAC, DDPG or PPO for these spaces."""
+    """A fresh SAC, DDPG or PPO for these spaces, on ``device`` (default: ``config.device``)."""
     dim = action_dim(action_space)
+    where = device if device is not None else resolve_device(config.device)
     if config.agent == "sac":
         from lirl.agents.sac import SAC
 
-        return SAC(observation_space, dim, config.sac, config.encoder)
+        return SAC(observation_space, dim, config.sac, config.encoder, device=where)
     if config.agent == "ddpg":
         from lirl.agents.ddpg import DDPG
 
-        return DDPG(observation_space, dim, config.ddpg, config.encoder, n_envs=config.n_envs)
+        return DDPG(
+            observation_space, dim, config.ddpg, config.encoder, n_envs=config.n_envs, device=where
+        )
     from lirl.agents.ppo import PPO
 
-    return PPO(observation_space, dim, config.ppo, config.encoder)
+    return PPO(observation_space, dim, config.ppo, config.encoder, device=where)

@@ -71,8 +71,10 @@ class PPO:
         action_dim: int,
         config: PPOConfig | None = None,
         encoder_config: EncoderConfig | None = None,
+        device: str | torch.device = "cpu",
     ) -> None:
         self.config = cfg = config or PPOConfig()
+        self.device = torch.device(device)
         self.encoder = make_encoder(observation_space, encoder_config or EncoderConfig())
         feat = int(self.encoder.feature_dim)
         self.policy = mlp([feat, *cfg.hidden, action_dim])
@@ -80,7 +82,8 @@ class PPO:
         self.log_std = nn.Parameter(torch.full((action_dim,), cfg.initial_log_std))
         self.modules = nn.ModuleDict(
             {"encoder": self.encoder, "policy": self.policy, "value": self.value}
-        )
+        ).to(self.device)
+        self.log_std.data = self.log_std.data.to(self.device)
         params = [*self.modules.parameters(), self.log_std]
         self.optimizer = torch.optim.Adam(params, lr=cfg.learning_rate, eps=1e-5)
         self.updates = 0
@@ -99,23 +102,24 @@ class PPO:
     @torch.no_grad()
     def step(self, obs: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Sampled (unclipped) actions, their log-probabilities and V(s) for a rollout."""
-        features = self.encoder(to_tensor(obs))
+        features = self.encoder(to_tensor(obs, self.device))
         mean, log_std = self.distribution(features)
         action = mean + torch.randn_like(mean) * log_std.exp()
         return (
-            action.numpy(),
-            self.log_prob(action, mean, log_std).numpy(),
-            self.value(features).numpy(),
+            action.cpu().numpy(),
+            self.log_prob(action, mean, log_std).cpu().numpy(),
+            self.value(features).cpu().numpy(),
         )
 
     @torch.no_grad()
     def predict_value(self, obs: Any) -> np.ndarray:
-        return self.value(self.encoder(to_tensor(obs))).numpy()
+        return self.value(self.encoder(to_tensor(obs, self.device))).cpu().numpy()
 
     @torch.no_grad()
     def act(self, obs: Any, deterministic: bool = False) -> np.ndarray:
         if deterministic:
-            return np.clip(self.policy(self.encoder(to_tensor(obs))).numpy(), -1.0, 1.0)
+            features = self.encoder(to_tensor(obs, self.device))
+            return np.clip(self.policy(features).cpu().numpy(), -1.0, 1.0)
         return np.clip(self.step(obs)[0], -1.0, 1.0)
 
     def losses(self, batch: RolloutBatch) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
@@ -152,7 +156,7 @@ class PPO:
             order = rng.permutation(n)
             for start in range(0, n, cfg.minibatch_size):
                 idx = order[start : start + cfg.minibatch_size]
-                batch = _minibatch(rollout, idx)
+                batch = _minibatch(rollout, idx, self.device)
                 total, parts = self.losses(batch)
                 if not torch.isfinite(total):
                     raise DivergenceError(
@@ -186,18 +190,18 @@ class PPO:
         self.updates = int(state["updates"])
 
 
-def _minibatch(rollout: dict[str, Any], idx: np.ndarray) -> RolloutBatch:
+def _minibatch(rollout: dict[str, Any], idx: np.ndarray, device: torch.device) -> RolloutBatch:
     obs = rollout["obs"]
-    if isinstance(obs, dict):
-        mb_obs: Observation = {k: torch.from_numpy(v[idx]) for k, v in obs.items()}
-    else:
-        mb_obs = torch.from_numpy(obs[idx])
-    t = {k: torch.from_numpy(rollout[k][idx]) for k in ("action", "log_prob", "value")}
+    picked = {k: v[idx] for k, v in obs.items()} if isinstance(obs, dict) else obs[idx]
+    t = {
+        k: torch.from_numpy(rollout[k][idx]).to(device)
+        for k in ("action", "log_prob", "value", "advantage", "returns")
+    }
     return RolloutBatch(
-        obs=mb_obs,
+        obs=to_tensor(picked, device),
         action=t["action"],
         log_prob=t["log_prob"],
-        advantage=torch.from_numpy(rollout["advantage"][idx]),
-        returns=torch.from_numpy(rollout["returns"][idx]),
+        advantage=t["advantage"],
+        returns=t["returns"],
         old_value=t["value"],
     )

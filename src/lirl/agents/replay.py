@@ -138,17 +138,15 @@ class ReplayBuffer:
         nxt = (slot + 1) % self.slots
 
         def pick(at: np.ndarray) -> Observation:
-            out = {k: torch.from_numpy(v[env_index, at]).to(device) for k, v in self.obs.items()}
+            out = {k: _to_device(v[env_index, at], device) for k, v in self.obs.items()}
             return out if self.is_dict else out[""]
 
         return Batch(
             obs=pick(slot),
-            action=torch.from_numpy(self.action[env_index, slot]).to(device),
-            reward=torch.from_numpy(self.reward[env_index, slot]).to(device),
+            action=_to_device(self.action[env_index, slot], device),
+            reward=_to_device(self.reward[env_index, slot], device),
             next_obs=pick(nxt),
-            terminated=torch.from_numpy(self.terminated[env_index, slot].astype(np.float32)).to(
-                device
-            ),
+            terminated=_to_device(self.terminated[env_index, slot].astype(np.float32), device),
             env_index=env_index,
             slot=slot,
         )
@@ -195,6 +193,16 @@ class ReplayBuffer:
             dst[:, src.shape[1] :] = 0
         else:
             dst[...] = src
+
+
+def _to_device(array: np.ndarray, device: torch.device) -> torch.Tensor:
+    """A gathered (fresh) array as a tensor on ``device``. Storage stays in host memory —
+    10⁵ observations are 1.2 GB — and a batch goes to a GPU through pinned memory,
+    so the copy is asynchronous."""
+    tensor = torch.from_numpy(array)
+    if device.type == "cuda":
+        return tensor.pin_memory().to(device, non_blocking=True)
+    return tensor.to(device)
 
 
 class Sampler(Protocol):

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import csv
 import json
+import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -27,12 +28,15 @@ import torch
 from lirl.agents.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
 from lirl.agents.config import RunConfig, config_from_dict, config_to_dict
 from lirl.agents.controller import PolicyController, scale_action
+from lirl.agents.device import resolve_device
 from lirl.agents.errors import DivergenceError
 from lirl.agents.evaluate import run_episodes
 from lirl.agents.factory import action_dim, make_agent, make_env, make_vector_env
 from lirl.agents.ppo import PPO, gae
-from lirl.agents.replay import ReplayBuffer, UniformSampler
+from lirl.agents.replay import ReplayBuffer, Sampler, UniformSampler
 from lirl.agents.run_log import RunLog
+from lirl.agents.symmetry import Mirror, MirrorSampler
+from lirl.world.env import CoverageEnv
 
 
 @dataclass
@@ -67,6 +71,8 @@ class Run:
     agent: Any
     state: RunState
     buffer: ReplayBuffer | None
+    device: torch.device = field(default_factory=lambda: torch.device("cpu"))
+    mirror: Mirror | None = None
     last_checkpoint: Path | None = None
     last_metrics: dict[str, float] = field(default_factory=dict)
 
@@ -79,13 +85,20 @@ def build_run(config: RunConfig, out_dir: Path, resume: bool = False) -> Run:
     if resume:
         checkpoint = latest_checkpoint(out_dir)
         saved, arrays = load_checkpoint(checkpoint)
-        # The saved settings win; only the length of the run may be extended.
-        config = replace(config_from_dict(saved["config"]), total_steps=config.total_steps)
+        # The saved settings win; only the length of the run and the device may change.
+        config = replace(
+            config_from_dict(saved["config"]),
+            total_steps=config.total_steps,
+            max_seconds=config.max_seconds,
+            device=config.device,
+        )
     torch.set_num_threads(config.torch_threads)
     torch.manual_seed(config.seed)
+    device = resolve_device(config.device)
     env = make_env(config)
     try:
-        agent = make_agent(config, env.observation_space, env.action_space)
+        agent = make_agent(config, env.observation_space, env.action_space, device)
+        mirror = _mirror(config, env)
         buffer = None
         if config.agent != "ppo":
             buffer = ReplayBuffer(
@@ -106,7 +119,16 @@ def build_run(config: RunConfig, out_dir: Path, resume: bool = False) -> Run:
             buffer.load_state_arrays(arrays)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "config.json").write_text(json.dumps(config_to_dict(config), indent=1))
-    return Run(config, out_dir, agent, state, buffer, last_checkpoint=checkpoint)
+    return Run(config, out_dir, agent, state, buffer, device, mirror, last_checkpoint=checkpoint)
+
+
+def _mirror(config: RunConfig, env: gym.Env[Any, Any]) -> Mirror | None:
+    if not config.mirror:
+        return None
+    world = env.unwrapped
+    if not isinstance(world, CoverageEnv):
+        raise ValueError(f"mirror needs the coverage world's observation, not {config.env_id}")
+    return Mirror(world.config)
 
 
 def save(run: Run) -> Path:
@@ -126,6 +148,17 @@ def save(run: Run) -> Path:
 def train(config: RunConfig, out_dir: Path, resume: bool = False) -> Run:
     """Train to ``config.total_steps`` env steps; returns the finished run."""
     run = build_run(config, out_dir, resume)
+    learn(run)
+    if run.last_checkpoint is None or run.state.step > _step_of(run.last_checkpoint):
+        save(run)
+    return run
+
+
+def learn(run: Run) -> None:
+    """The loop, with its log and episode CSV, until ``total_steps`` or ``max_seconds``.
+
+    No final checkpoint: :func:`train` writes it, ``lirl bench train`` does not.
+    """
     cfg = run.config
     with (
         RunLog(run.out_dir / "tb", cfg.total_steps, run.state.step, cfg.progress) as log,
@@ -142,9 +175,6 @@ def train(config: RunConfig, out_dir: Path, resume: bool = False) -> Run:
                 f"training diverged at step {run.state.step}: {error}. "
                 f"Last good checkpoint: {where}"
             ) from error
-    if run.last_checkpoint is None or run.state.step > _step_of(run.last_checkpoint):
-        save(run)
-    return run
 
 
 def _step_of(path: Path) -> int:
@@ -225,7 +255,6 @@ EVAL_METRICS = ("coverage", "t95_min", "path_efficiency", "collisions_per_min", 
 def _evaluate(run: Run, log: RunLog) -> None:
     """Score the deterministic policy: the harness's paper metrics on a coverage world."""
     from lirl.evaluation.harness import run_episode, summarize
-    from lirl.world.env import CoverageEnv
 
     cfg = run.config
     if cfg.eval_episodes == 0:
@@ -261,41 +290,63 @@ def _periodic(run: Run, log: RunLog, previous: int) -> None:
         save(run)
 
 
+class _Clock:
+    """The run's wall-clock limit (``max_seconds``), if any."""
+
+    def __init__(self, seconds: float | None) -> None:
+        self.end = None if seconds is None else time.monotonic() + seconds
+
+    def running(self) -> bool:
+        return self.end is None or time.monotonic() < self.end
+
+
 def _off_policy(run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
     """SAC / DDPG: act, step, store (o, a, r, o′), update every ``update_every`` steps."""
     cfg, agent, buffer, state = run.config, run.agent, run.buffer, run.state
     assert buffer is not None
     envs = make_vector_env(cfg)
-    space = envs.single_action_space
-    assert isinstance(space, gym.spaces.Box)
-    sampler = UniformSampler(state.rng)
+    sampler: Sampler = UniformSampler(state.rng)
+    if run.mirror is not None:
+        sampler = MirrorSampler(sampler, run.mirror, state.rng)
     episodes = _Episodes(run, log, csv_out)
-    device = torch.device("cpu")
+    clock = _Clock(cfg.max_seconds)
     try:
         obs, _ = envs.reset(seed=cfg.seed + state.step)
-        while state.step < cfg.total_steps:
-            if state.step < cfg.learning_starts:
-                action = state.rng.uniform(-1, 1, (cfg.n_envs, *space.shape)).astype(np.float32)
-            else:
-                action = agent.act(obs)
-            next_obs, reward, terminated, truncated, infos = envs.step(scale_action(action, space))
-            done = np.logical_or(terminated, truncated)
-            buffer.add(obs, action, reward, _true_next_obs(next_obs, infos, done), terminated, done)
-            if hasattr(agent, "reset_noise") and done.any():
-                agent.reset_noise(done)
-            obs = next_obs
+        while state.step < cfg.total_steps and clock.running():
             previous = state.step
-            state.step += cfg.n_envs
-            episodes.add(reward, done, infos)
+            obs = _collect(run, envs, obs, episodes)
             if state.step >= cfg.learning_starts and len(buffer) >= agent.batch_size:
                 rounds = _crossed(state.step, previous, cfg.update_every)
                 for _ in range(rounds * cfg.gradient_steps):
                     run.last_metrics = agent.update(
-                        sampler.sample(buffer, agent.batch_size, device)
+                        sampler.sample(buffer, agent.batch_size, run.device)
                     )
             _periodic(run, log, previous)
     finally:
         envs.close()
+
+
+def _collect(
+    run: Run, envs: gym.vector.VectorEnv[Any, Any, Any], obs: Any, episodes: _Episodes
+) -> Any:
+    """One lock-stepped step of every env with one batched ``act``, stored in replay;
+    returns the next observations (random actions until ``learning_starts``)."""
+    cfg, state, buffer = run.config, run.state, run.buffer
+    assert buffer is not None
+    space = envs.single_action_space
+    assert isinstance(space, gym.spaces.Box)
+    if state.step < cfg.learning_starts:
+        action = state.rng.uniform(-1, 1, (cfg.n_envs, *space.shape)).astype(np.float32)
+    else:
+        action = run.agent.act(obs)
+    next_obs, reward, terminated, truncated, infos = envs.step(scale_action(action, space))
+    done = np.logical_or(terminated, truncated)
+    buffer.add(obs, action, reward, _true_next_obs(next_obs, infos, done), terminated, done)
+    if hasattr(run.agent, "reset_noise") and done.any():
+        run.agent.reset_noise(done)
+    state.step += cfg.n_envs
+    episodes.add(reward, done, infos)
+    return next_obs
 
 
 def _on_policy(run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
@@ -308,9 +359,10 @@ def _on_policy(run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
     assert isinstance(space, gym.spaces.Box)
     episodes = _Episodes(run, log, csv_out)
     T, n = pcfg.n_steps, cfg.n_envs
+    clock = _Clock(cfg.max_seconds)
     try:
         obs, _ = envs.reset(seed=cfg.seed + state.step)
-        while state.step < cfg.total_steps:
+        while state.step < cfg.total_steps and clock.running():
             rollout_obs: list[Any] = []
             keys = ["action", "log_prob", "value", "reward", "terminated", "done", "next_value"]
             cols: dict[str, list[np.ndarray]] = {k: [] for k in keys}
