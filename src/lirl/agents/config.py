@@ -190,6 +190,7 @@ class RunConfig:
     device: DeviceName = "auto"  # networks and updates; "auto" is CUDA when present
     max_seconds: float | None = None  # wall-clock limit of this call, besides total_steps
     mirror: bool = False  # mirror each sampled transition left–right with p = ½ (symmetry.py)
+    compile: bool = False  # torch.compile the update's losses (minutes of compiling first)
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
     sac: SACConfig = field(default_factory=SACConfig)
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)

@@ -48,18 +48,25 @@ class RunState:
     rng: np.random.Generator = field(default_factory=np.random.default_rng)
 
     def state_dict(self) -> dict[str, Any]:
-        return {
+        state = {
             "step": self.step,
             "episodes": self.episodes,
             "numpy_rng": self.rng.bit_generator.state,
             "torch_rng": torch.get_rng_state(),
         }
+        if torch.cuda.is_initialized():  # the actor's noise on a GPU draws from its own stream
+            state["cuda_rng"] = torch.cuda.get_rng_state_all()
+        return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.step = int(state["step"])
         self.episodes = int(state["episodes"])
         self.rng.bit_generator.state = state["numpy_rng"]
         torch.set_rng_state(state["torch_rng"])
+        if "cuda_rng" in state and torch.cuda.is_available():
+            # A run resumed on another machine restores the streams its GPUs share.
+            saved = state["cuda_rng"][: torch.cuda.device_count()]
+            torch.cuda.set_rng_state_all(saved)
 
 
 @dataclass
@@ -99,6 +106,9 @@ def build_run(config: RunConfig, out_dir: Path, resume: bool = False) -> Run:
     try:
         agent = make_agent(config, env.observation_space, env.action_space, device)
         mirror = _mirror(config, env)
+        if config.compile:
+            # Only the loss graph: the optimiser step and Polyak update are already fused.
+            agent.losses = torch.compile(agent.losses)
         buffer = None
         if config.agent != "ppo":
             buffer = ReplayBuffer(

@@ -1,10 +1,11 @@
-"""``lirl bench env``: the environment's speed and memory, as printed figures."""
+"""``lirl bench env`` and ``lirl bench train``: speed and memory, as printed figures."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import os
+from typing import Any
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -18,6 +19,35 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     env.add_argument("--repeats", type=int, default=3, help="timed runs; the median is reported")
     env.add_argument("--json", action="store_true", help="print one JSON object")
     env.set_defaults(func=run_env)
+    from lirl.commands.train import add_run_arguments
+
+    train = targets.add_parser(
+        "train", help="env steps/s, updates/s and FLOP rate of the real training loop"
+    )
+    add_run_arguments(train)
+    train.add_argument("--seconds", type=float, default=120.0, help="wall time of the loop")
+    train.add_argument("--json", action="store_true", help="print one JSON object")
+    train.set_defaults(func=run_train)
+
+
+def _print(result: dict[str, Any], as_json: bool) -> None:
+    if as_json:
+        print(json.dumps(result))
+        return
+    for key, value in result.items():
+        if isinstance(value, list):
+            value = ", ".join(f"{v:.0f}" for v in value)
+        print(f"{key:>26}: {value:.1f}" if isinstance(value, float) else f"{key:>26}: {value}")
+
+
+def run_train(args: argparse.Namespace) -> int:
+    if not args.seconds > 0:
+        raise ValueError(f"--seconds must be positive, got {args.seconds}")
+    from lirl.bench.train_speed import run
+    from lirl.commands.train import build_config
+
+    _print(run(build_config(args), args.seconds), args.json)
+    return 0
 
 
 def run_env(args: argparse.Namespace) -> int:
@@ -29,12 +59,5 @@ def run_env(args: argparse.Namespace) -> int:
         os.environ.setdefault(variable, "1")
     from lirl.bench.env_speed import run
 
-    result = run(args.scenario, args.steps, args.seed, args.reference_steps, args.repeats)
-    if args.json:
-        print(json.dumps(result))
-    else:
-        for key, value in result.items():
-            if isinstance(value, list):
-                value = ", ".join(f"{v:.0f}" for v in value)
-            print(f"{key:>26}: {value:.1f}" if isinstance(value, float) else f"{key:>26}: {value}")
+    _print(run(args.scenario, args.steps, args.seed, args.reference_steps, args.repeats), args.json)
     return 0

@@ -1,0 +1,44 @@
+"""Loop options of issue 10: a wall-clock limit, and mirrored replay on the coverage world."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lirl.agents.config import EncoderConfig, RunConfig, SACConfig
+from lirl.agents.training import build_run, train
+
+from .test_learning import empty_room
+from .test_training import tiny
+
+
+def test_max_seconds_stops_the_loop_long_before_total_steps(tmp_path: Path) -> None:
+    run = train(tiny("sac", total_steps=10**9, max_seconds=0.5, checkpoint_every=10**9), tmp_path)
+    assert 0 < run.state.step < 10**9
+    assert run.last_checkpoint is not None  # the limit ends a run like its last step does
+
+
+def test_max_seconds_must_be_positive() -> None:
+    with pytest.raises(ValueError, match="max_seconds"):
+        RunConfig(max_seconds=0.0)
+
+
+def test_mirror_is_refused_on_a_world_without_the_mirror_symmetry(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="mirror needs the coverage world"):
+        build_run(tiny("sac", mirror=True), tmp_path)
+
+
+def test_sac_trains_with_mirrored_replay_on_a_room(tmp_path: Path) -> None:
+    config = RunConfig(
+        agent="sac", env_id="lirl/MapFile-v0", env_kwargs=empty_room(tmp_path), total_steps=80,
+        n_envs=4, buffer_capacity=200, learning_starts=40, update_every=4, eval_episodes=0,
+        checkpoint_every=80, progress=False, mirror=True,
+        encoder=EncoderConfig(conv_channels=4, feature_dim=16, lidar_hidden=8),
+        sac=SACConfig(batch_size=8, hidden=(16,)),
+    )  # fmt: skip
+    run = train(config, tmp_path / "run")
+    assert run.mirror is not None and run.state.step == 80
+    assert run.agent.updates == 11  # one per 4 env steps, from the step that reaches 40
+    assert np.isfinite(run.last_metrics["loss/critic"])

@@ -1,0 +1,67 @@
+"""``lirl bench train`` runs the real training loop and prints its throughput figures."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lirl.cli import main
+
+REQUIRED = (
+    "env_steps_per_sec",
+    "updates_per_sec",
+    "gflop_per_update",
+    "achieved_gflops",
+    "matmul_gflops",
+    "device",
+)
+
+
+def tiny_room(directory: Path) -> Path:
+    grid = np.zeros((64, 64), dtype=np.uint8)
+    grid[0, :] = grid[-1, :] = grid[:, 0] = grid[:, -1] = 1
+    np.save(directory / "room.npy", grid)
+    return directory / "room.npy"
+
+
+def small_run(room: Path) -> list[str]:
+    return [
+        "bench", "train", "--agent", "sac", "--map", str(room), "--meters-per-pixel", "0.075",
+        "--seconds", "3", "--envs", "4", "--update-every", "4", "--batch-size", "8",
+        "--learning-starts", "16", "--conv-channels", "4", "--feature-dim", "16", "--json",
+    ]  # fmt: skip
+
+
+def test_bench_train_prints_one_json_object_with_the_figures(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(small_run(tiny_room(tmp_path))) == 0
+    result = json.loads(capsys.readouterr().out)
+    for key in REQUIRED:
+        assert key in result, key
+    assert result["device"] == "cpu"
+    assert result["updates"] > 0 and result["env_steps"] > 0
+    # The loop's own update ratio: one update per 4 env steps (4 envs step together).
+    assert result["env_steps"] / result["updates"] == pytest.approx(4, rel=0.1)
+    # One update does forward and backward passes over two encoders: more than one act.
+    assert result["gflop_per_update"] > result["gflop_per_act"] > 0
+    assert result["achieved_gflops"] > 0 and result["matmul_gflops"] > 0
+
+
+def test_bench_train_refuses_a_run_too_short_to_update(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = small_run(tiny_room(tmp_path))
+    args[args.index("--learning-starts") + 1] = "100000000"
+    assert main(args) == 2
+    assert "no update ran" in capsys.readouterr().err
+
+
+def test_bench_train_refuses_ppo(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    args = small_run(tiny_room(tmp_path))
+    args[args.index("--agent") + 1] = "ppo"
+    assert main(args) == 2
+    assert "off-policy" in capsys.readouterr().err
