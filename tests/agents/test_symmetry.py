@@ -46,7 +46,7 @@ def test_stepping_the_mirrored_world_with_negated_turn_gives_the_mirrored_observ
     obs_m, _ = mirrored.reset(seed=0)
     rng = np.random.default_rng(0)
     yes = torch.ones(1, dtype=torch.bool)
-    tv_gap = []
+    tv_gap, tv = [], []
     for step in range(150):
         if step:
             action = rng.uniform(-1, 1, 2).astype(np.float32)
@@ -55,6 +55,7 @@ def test_stepping_the_mirrored_world_with_negated_turn_gives_the_mirrored_observ
             for term in ("reward_area", "reward_collision", "coverage"):
                 assert info_m[term] == pytest.approx(info[term], abs=1e-12), (step, term)
             tv_gap.append(abs(info_m["reward_tv"] - info["reward_tv"]))
+            tv.append(abs(info["reward_tv"]))
         expected = mirror.observation(as_tensors(obs), yes)
         got = as_tensors(obs_m)
         # uint8 maps: the bilinear read rounds at .5, where the two float paths may differ.
@@ -64,8 +65,9 @@ def test_stepping_the_mirrored_world_with_negated_turn_gives_the_mirrored_observ
         torch.testing.assert_close(expected["lidar"], got["lidar"], atol=1e-5, rtol=0)
     assert env.world.coverage > 0.05  # the robot moved and painted
     # R_TV is not exactly symmetric: the isotropic TV's forward differences become
-    # backward ones in the mirror. The gap is a discretisation error, bounded by the term.
-    assert max(tv_gap) < 0.2
+    # backward ones in the mirror. The gap is a discretisation error, smaller than the term
+    # (over 1000 steps of this walk: 0.012 against a mean |R_TV| of 0.043 and |r| of 0.73).
+    assert 0 < np.mean(tv_gap) < 0.5 * np.mean(tv)
 
 
 def test_the_lidar_mirror_is_an_involution_and_fixes_the_heading_beam() -> None:

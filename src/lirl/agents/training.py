@@ -1,7 +1,9 @@
 """The training loop (paper Algorithm 1, without MAER/LIM/MSPL): act, step, store, update.
 
 :func:`train` runs SAC or DDPG off-policy (:func:`_off_policy`) and PPO on-policy
-(:func:`_on_policy`) on ``n_envs`` vectorised environments, with the
+(:func:`_on_policy`) on ``n_envs`` lock-stepped environments with one batched
+``act`` per step (:func:`_collect`), networks on ``config.device``, until
+``total_steps`` or ``max_seconds``, with the
 machinery living once around them: TensorBoard and a progress bar
 (:class:`~lirl.agents.run_log.RunLog`), periodic evaluation, atomic
 checkpoints that hold everything a resume needs (networks, optimisers,
