@@ -56,6 +56,7 @@ def test_bench_train_refuses_a_run_too_short_to_update(
 ) -> None:
     args = small_run(tiny_room(tmp_path))
     args[args.index("--learning-starts") + 1] = "100000000"
+    args[args.index("--seconds") + 1] = "0.5"
     assert main(args) == 2
     assert "no update ran" in capsys.readouterr().err
 
