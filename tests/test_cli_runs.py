@@ -30,7 +30,7 @@ def test_resume_without_steps_keeps_the_saved_total(
     run = _copy(pendulum_run, tmp_path / "run")
     shutil.rmtree(run / "checkpoints" / "step_0000000200")  # killed after step 100
     assert main(["train", "--resume", str(run)]) == 0
-    assert "to step 200;" in capsys.readouterr().out  # not RunConfig's 100000
+    assert "to step 200 on" in capsys.readouterr().out  # not RunConfig's 100000
 
 
 def test_resume_reports_the_settings_it_changes(

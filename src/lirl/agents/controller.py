@@ -16,6 +16,7 @@ import torch
 
 from lirl.agents.checkpoint import load_checkpoint, refused_unless_it_fits, restore_from
 from lirl.agents.config import RunConfig, config_from_dict
+from lirl.agents.device import resolve_device
 from lirl.agents.factory import Agent, make_agent, make_env
 
 
@@ -69,19 +70,21 @@ def batch_of_one(observation: Any) -> Any:
     return np.asarray(observation)[None]
 
 
-def load_agent(path: str | Path) -> tuple[Agent, RunConfig]:
-    """The agent of a checkpoint (or of a run directory's newest good checkpoint)."""
-    return restore_from(Path(path), restore_agent)[1]
+def load_agent(path: str | Path, device: str = "cpu") -> tuple[Agent, RunConfig]:
+    """The agent of a checkpoint (or of a run directory's newest good checkpoint) on
+    ``device``, whichever device it was trained on; one observation at a time acts
+    fastest on the CPU, hence the default."""
+    return restore_from(Path(path), lambda checkpoint: restore_agent(checkpoint, device))[1]
 
 
-def restore_agent(path: Path) -> tuple[Agent, RunConfig]:
+def restore_agent(path: Path, device: str = "cpu") -> tuple[Agent, RunConfig]:
     """Rebuild the agent saved in checkpoint ``path``; a state that does not fit is refused."""
     state, _ = load_checkpoint(path, with_buffer=False)
     with refused_unless_it_fits(path, "the saved config"):
         config = config_from_dict(state["config"])
     env = make_env(config)
     try:
-        agent = make_agent(config, env.observation_space, env.action_space)
+        agent = make_agent(config, env.observation_space, env.action_space, resolve_device(device))
     finally:
         env.close()
     with refused_unless_it_fits(path, f"the saved {config.agent} state"):

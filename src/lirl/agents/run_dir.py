@@ -38,7 +38,9 @@ RESUMABLE = frozenset(
     {
         "total_steps",
         "torch_threads",
-        "device",  # issue 10's RunConfig.device, where that field exists
+        "device",
+        "max_seconds",
+        "compile",
         "vectorization",
         "eval_every",
         "eval_episodes",

@@ -1,7 +1,9 @@
 """The training loop (paper Algorithm 1, without MAER/LIM/MSPL): act, step, store, update.
 
 :func:`train` runs SAC or DDPG off-policy (:func:`_off_policy`) and PPO on-policy
-(:func:`_on_policy`) on ``n_envs`` vectorised environments, with the
+(:func:`_on_policy`) on ``n_envs`` lock-stepped environments with one batched
+``act`` per step (:func:`_collect`), networks on ``config.device``, until
+``total_steps`` or ``max_seconds``, with the
 machinery living once around them: TensorBoard and a progress bar
 (:class:`~lirl.agents.run_log.RunLog`), periodic evaluation, atomic
 checkpoints that hold everything a resume needs (networks, optimisers,
@@ -16,9 +18,10 @@ settings a resume may change, is :mod:`lirl.agents.run_dir`'s to decide.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -35,6 +38,7 @@ from lirl.agents.checkpoint import (
 from lirl.agents.config import DaggerConfig, RunConfig, config_from_dict, config_to_dict
 from lirl.agents.controller import PolicyController, scale_action
 from lirl.agents.dagger import run_dagger
+from lirl.agents.device import resolve_device
 from lirl.agents.errors import CheckpointError, DivergenceError, RunDirError
 from lirl.agents.evaluate import run_episodes
 from lirl.agents.factory import (
@@ -49,7 +53,9 @@ from lirl.agents.prior_data import PriorMixSampler, record_planner
 from lirl.agents.replay import ReplayBuffer, Sampler, UniformSampler
 from lirl.agents.run_dir import check_new_run, clear_run, resume_settings, write_config
 from lirl.agents.run_log import EpisodeCsv, RunLog
+from lirl.agents.symmetry import Mirror, MirrorSampler
 from lirl.world.curriculum import CurriculumProgress
+from lirl.world.env import CoverageEnv
 
 
 @dataclass
@@ -77,6 +83,8 @@ class RunState:
         }
         if self.curriculum is not None:
             state["curriculum"] = self.curriculum.state_dict()
+        if torch.cuda.is_initialized():  # the actor's noise on a GPU draws from its own stream
+            state["cuda_rng"] = torch.cuda.get_rng_state_all()
         return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -85,6 +93,10 @@ class RunState:
         self.warm_steps = int(state.get("warm_steps", 0))
         self.rng.bit_generator.state = state["numpy_rng"]
         torch.set_rng_state(state["torch_rng"])
+        if "cuda_rng" in state and torch.cuda.is_available():
+            # A run resumed on another machine restores the streams its GPUs share.
+            saved = state["cuda_rng"][: torch.cuda.device_count()]
+            torch.cuda.set_rng_state_all(saved)
         if self.curriculum is not None:
             self.curriculum.load_state_dict(state["curriculum"])
 
@@ -98,6 +110,8 @@ class Run:
     agent: Any
     state: RunState
     buffer: ReplayBuffer | None
+    device: torch.device = field(default_factory=lambda: torch.device("cpu"))
+    mirror: Mirror | None = None
     last_checkpoint: Path | None = None
     prior: ReplayBuffer | None = None  # planner transitions (RunConfig.prior_data)
     last_metrics: dict[str, float] = field(default_factory=dict)
@@ -119,8 +133,8 @@ def build_run(
         run = _resume(config, out_dir)
     else:
         check_new_run(out_dir, overwrite)
-        agent, buffer = _parts(config)
-        run = Run(config, out_dir, agent, RunState.fresh(config), buffer)
+        agent, buffer, device, mirror = _parts(config)
+        run = Run(config, out_dir, agent, RunState.fresh(config), buffer, device, mirror)
         if overwrite:  # only now: a config or env that fails to build leaves the old run
             clear_run(out_dir)
     run.prior = _record_prior(run.config)
@@ -140,13 +154,25 @@ def _record_prior(config: RunConfig) -> ReplayBuffer | None:
         env.close()
 
 
-def _parts(config: RunConfig) -> tuple[Any, ReplayBuffer | None]:
-    """A fresh agent and (off-policy) replay buffer for ``config``'s env."""
+class _Parts(NamedTuple):
+    agent: Any
+    buffer: ReplayBuffer | None
+    device: torch.device
+    mirror: Mirror | None
+
+
+def _parts(config: RunConfig) -> _Parts:
+    """A fresh agent (on its device) and (off-policy) replay buffer for ``config``'s env."""
     torch.set_num_threads(config.torch_threads)
     torch.manual_seed(config.seed)
+    device = resolve_device(config.device)
     env = make_env(config)
     try:
-        agent = make_agent(config, env.observation_space, env.action_space)
+        agent = make_agent(config, env.observation_space, env.action_space, device)
+        mirror = _mirror(config, env)
+        if config.compile:
+            # Only the loss graph: the optimiser step and Polyak update are already fused.
+            agent.losses = torch.compile(agent.losses)
         buffer = None
         if config.agent != "ppo":
             buffer = ReplayBuffer(
@@ -157,7 +183,16 @@ def _parts(config: RunConfig) -> tuple[Any, ReplayBuffer | None]:
             )
     finally:
         env.close()
-    return agent, buffer
+    return _Parts(agent, buffer, device, mirror)
+
+
+def _mirror(config: RunConfig, env: gym.Env[Any, Any]) -> Mirror | None:
+    if not config.mirror:
+        return None
+    world = env.unwrapped
+    if not isinstance(world, CoverageEnv):
+        raise ValueError(f"mirror needs the coverage world's observation, not {config.env_id}")
+    return Mirror(world.config)
 
 
 def _resume(wanted: RunConfig, out_dir: Path) -> Run:
@@ -175,7 +210,7 @@ def _restore(path: Path, wanted: RunConfig, out_dir: Path) -> Run:
     with refused_unless_it_fits(path, "the saved config"):
         saved_config = config_from_dict(saved["config"])
     config, changes = resume_settings(saved_config, wanted, out_dir)
-    agent, buffer = _parts(config)
+    agent, buffer, device, mirror = _parts(config)
     state = RunState.fresh(config)
     with refused_unless_it_fits(path, f"the saved {config.agent} run"):
         agent.load_state_dict(saved["agent"])
@@ -189,7 +224,9 @@ def _restore(path: Path, wanted: RunConfig, out_dir: Path) -> Run:
         pending = buffer.truncate_pending()
         if hasattr(agent, "reset_noise"):
             agent.reset_noise(pending)
-    return Run(config, out_dir, agent, state, buffer, last_checkpoint=path, changes=changes)
+    return Run(
+        config, out_dir, agent, state, buffer, device, mirror, last_checkpoint=path, changes=changes
+    )
 
 
 def save(run: Run) -> Path:
@@ -213,6 +250,17 @@ def train(config: RunConfig, out_dir: Path, resume: bool = False, overwrite: boo
 
 def train_run(run: Run) -> Run:
     """Run the loop of a built run to ``run.config.total_steps``, then save it."""
+    learn(run)
+    if run.last_checkpoint is None or run.state.step > (step_of(run.last_checkpoint) or 0):
+        save(run)
+    return run
+
+
+def learn(run: Run) -> None:
+    """The loop, with its log and episode CSV, until ``total_steps`` or ``max_seconds``.
+
+    No final checkpoint: :func:`train_run` writes it, ``lirl bench train`` does not.
+    """
     cfg, start = run.config, run.state.step
     with (
         RunLog(run.out_dir / "tb", cfg.total_steps, start, cfg.progress) as log,
@@ -231,9 +279,6 @@ def train_run(run: Run) -> Run:
                 f"training diverged at step {run.state.step}: {error}. "
                 f"Last good checkpoint: {where}"
             ) from error
-    if run.last_checkpoint is None or run.state.step > (step_of(run.last_checkpoint) or 0):
-        save(run)
-    return run
 
 
 def _warm_start(run: Run, log: RunLog, config: DaggerConfig) -> None:
@@ -320,7 +365,6 @@ EVAL_METRICS = ("coverage", "t95_min", "path_efficiency", "collisions_per_min", 
 def _evaluate(run: Run, log: RunLog) -> None:
     """Score the deterministic policy: the harness's paper metrics on a coverage world."""
     from lirl.evaluation.harness import run_episode, summarize
-    from lirl.world.env import CoverageEnv
 
     cfg = run.config
     if cfg.eval_episodes == 0:
@@ -356,43 +400,65 @@ def _periodic(run: Run, log: RunLog, previous: int) -> None:
         save(run)
 
 
+class _Clock:
+    """The run's wall-clock limit (``max_seconds``), if any."""
+
+    def __init__(self, seconds: float | None) -> None:
+        self.end = None if seconds is None else time.monotonic() + seconds
+
+    def running(self) -> bool:
+        return self.end is None or time.monotonic() < self.end
+
+
 def _off_policy(run: Run, log: RunLog, csv_out: EpisodeCsv) -> None:
     """SAC / DDPG: act, step, store (o, a, r, o′), update every ``update_every`` steps."""
     cfg, agent, buffer, state = run.config, run.agent, run.buffer, run.state
     assert buffer is not None
     envs = make_vector_env(cfg)
-    space = envs.single_action_space
-    assert isinstance(space, gym.spaces.Box)
     sampler: Sampler = UniformSampler(state.rng)
+    if run.mirror is not None:
+        sampler = MirrorSampler(sampler, run.mirror, state.rng)
     if run.prior is not None and cfg.prior_data is not None:
         sampler = PriorMixSampler(sampler, run.prior, cfg.prior_data.share, state.rng)
     episodes = _Episodes(run, log, csv_out, envs)
-    device = torch.device("cpu")
+    clock = _Clock(cfg.max_seconds)
     try:
         obs, _ = envs.reset(seed=cfg.seed + state.step)
-        while state.step < cfg.total_steps:
-            if state.step < cfg.learning_starts:
-                action = state.rng.uniform(-1, 1, (cfg.n_envs, *space.shape)).astype(np.float32)
-            else:
-                action = agent.act(obs)
-            next_obs, reward, terminated, truncated, infos = envs.step(scale_action(action, space))
-            done = np.logical_or(terminated, truncated)
-            buffer.add(obs, action, reward, _true_next_obs(next_obs, infos, done), terminated, done)
-            if hasattr(agent, "reset_noise") and done.any():
-                agent.reset_noise(done)
-            obs = next_obs
+        while state.step < cfg.total_steps and clock.running():
             previous = state.step
-            state.step += cfg.n_envs
-            episodes.add(reward, terminated, done, infos)
+            obs = _collect(run, envs, obs, episodes)
             if state.step >= cfg.learning_starts and len(buffer) >= agent.batch_size:
                 rounds = _crossed(state.step, previous, cfg.update_every)
                 for _ in range(rounds * cfg.gradient_steps):
                     run.last_metrics = agent.update(
-                        sampler.sample(buffer, agent.batch_size, device)
+                        sampler.sample(buffer, agent.batch_size, run.device)
                     )
             _periodic(run, log, previous)
     finally:
         envs.close()
+
+
+def _collect(
+    run: Run, envs: gym.vector.VectorEnv[Any, Any, Any], obs: Any, episodes: _Episodes
+) -> Any:
+    """One lock-stepped step of every env with one batched ``act``, stored in replay;
+    returns the next observations (random actions until ``learning_starts``)."""
+    cfg, state, buffer = run.config, run.state, run.buffer
+    assert buffer is not None
+    space = envs.single_action_space
+    assert isinstance(space, gym.spaces.Box)
+    if state.step < cfg.learning_starts:
+        action = state.rng.uniform(-1, 1, (cfg.n_envs, *space.shape)).astype(np.float32)
+    else:
+        action = run.agent.act(obs)
+    next_obs, reward, terminated, truncated, infos = envs.step(scale_action(action, space))
+    done = np.logical_or(terminated, truncated)
+    buffer.add(obs, action, reward, _true_next_obs(next_obs, infos, done), terminated, done)
+    if hasattr(run.agent, "reset_noise") and done.any():
+        run.agent.reset_noise(done)
+    state.step += cfg.n_envs
+    episodes.add(reward, terminated, done, infos)
+    return next_obs
 
 
 def _on_policy(run: Run, log: RunLog, csv_out: EpisodeCsv) -> None:
@@ -405,9 +471,10 @@ def _on_policy(run: Run, log: RunLog, csv_out: EpisodeCsv) -> None:
     assert isinstance(space, gym.spaces.Box)
     episodes = _Episodes(run, log, csv_out, envs)
     T, n = pcfg.n_steps, cfg.n_envs
+    clock = _Clock(cfg.max_seconds)
     try:
         obs, _ = envs.reset(seed=cfg.seed + state.step)
-        while state.step < cfg.total_steps:
+        while state.step < cfg.total_steps and clock.running():
             rollout_obs: list[Any] = []
             keys = ["action", "log_prob", "value", "reward", "terminated", "done", "next_value"]
             cols: dict[str, list[np.ndarray]] = {k: [] for k in keys}

@@ -30,6 +30,12 @@ FLAG_PATHS: dict[str, tuple[str, ...]] = {
     "--eval-every": ("eval_every",),
     "--eval-episodes": ("eval_episodes",),
     "--threads": ("torch_threads",),
+    "--gradient-steps": ("gradient_steps",),
+    "--device": ("device",),
+    "--mirror": ("mirror",),
+    "--compile": ("compile",),
+    "--conv-channels": ("encoder.conv_channels",),
+    "--feature-dim": ("encoder.feature_dim",),
 }
 ENV_FLAGS = "--scenario/--map/--preset/--config/--coverage/--set"
 NEW_RUN_DEFAULTS: dict[str, Any] = {"eval_episodes": 1}  # one episode keeps evaluation cheap
@@ -39,11 +45,7 @@ def add_parser(subparsers: Any) -> None:
     parser = subparsers.add_parser(
         "train", help="train an RL agent (sac, ddpg, ppo); checkpoints and TensorBoard in --out"
     )
-    parser.add_argument("--agent", choices=("sac", "ddpg", "ppo"), help="default sac")
-    parser.add_argument(
-        "--scenario",
-        help="office (default), warehouse, outdoor, or any Gymnasium id (e.g. Pendulum-v1)",
-    )
+    add_run_arguments(parser)
     parser.add_argument("--steps", type=int, help="total env steps (default 100000)")
     parser.add_argument("--out", type=Path, help="run directory (default runs/<agent>-<scenario>)")
     parser.add_argument(
@@ -55,18 +57,53 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument(
         "--overwrite", action="store_true", help="replace the run --out holds, if any"
     )
+    parser.add_argument("--checkpoint-every", type=int, help="default 5000")
+    parser.add_argument("--eval-every", type=int, help="default 10000")
+    parser.add_argument("--eval-episodes", type=int, help="default 1")
+    parser.add_argument("--no-progress", action="store_true", default=None)
+    parser.set_defaults(func=run)
+
+
+def add_run_arguments(parser: argparse.ArgumentParser) -> None:
+    """The settings of a run that ``lirl train`` and ``lirl bench train`` share.
+
+    Every one defaults to None, so the command knows what was typed."""
+    from lirl.agents.config import AGENT_NAMES
+
+    parser.add_argument("--agent", choices=AGENT_NAMES, help="default sac")
+    parser.add_argument(
+        "--scenario",
+        help="office (default), warehouse, outdoor, or any Gymnasium id (e.g. Pendulum-v1)",
+    )
     parser.add_argument("--seed", type=int, help="default 0")
-    parser.add_argument("--envs", type=int, help="parallel environments (default 2)")
+    parser.add_argument("--envs", type=int, help="lock-stepped environments (default 2)")
     parser.add_argument(
         "--async-envs", action="store_true", default=None, help="one process per env"
     )
     parser.add_argument("--batch-size", type=int, help="SAC/DDPG batch size")
     parser.add_argument("--update-every", type=int, help="env steps between update rounds")
+    parser.add_argument("--gradient-steps", type=int, help="updates per round")
     parser.add_argument("--learning-starts", type=int, help="random-action steps before learning")
-    parser.add_argument("--checkpoint-every", type=int, help="default 5000")
-    parser.add_argument("--eval-every", type=int, help="default 10000")
-    parser.add_argument("--eval-episodes", type=int, help="default 1")
     parser.add_argument("--threads", type=int, help="torch threads (default 1)")
+    parser.add_argument(
+        "--device",
+        choices=("auto", "cpu", "cuda"),
+        help="where networks and updates run (default auto: CUDA when present)",
+    )
+    parser.add_argument(
+        "--mirror",
+        action="store_true",
+        default=None,
+        help="mirror half of each batch left–right (symmetry)",
+    )
+    parser.add_argument(
+        "--compile",
+        action="store_true",
+        default=None,
+        help="torch.compile the update (slow first update)",
+    )
+    parser.add_argument("--conv-channels", type=int, help="encoder channels (default 24)")
+    parser.add_argument("--feature-dim", type=int, help="encoder features (default 256)")
     parser.add_argument("--map", type=Path, help="PNG or .npy map file (instead of --scenario)")
     parser.add_argument("--meters-per-pixel", type=float, help="resolution of the --map file")
     add_world_options(parser)
@@ -101,8 +138,6 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("--dagger-episodes", type=int, help="episodes per iteration (default 2)")
     parser.add_argument("--dagger-updates", type=int, help="updates per iteration (default 500)")
     parser.add_argument("--dagger-max-steps", type=int, help="cap on one DAgger episode's steps")
-    parser.add_argument("--no-progress", action="store_true", default=None)
-    parser.set_defaults(func=run)
 
 
 def _environment(
@@ -131,7 +166,8 @@ def _typed_settings(
     """Config path → value for every flag typed on the command line."""
     typed: dict[str, Any] = {}
     for flag, paths in FLAG_PATHS.items():
-        value = getattr(args, flag.removeprefix("--").replace("-", "_"))
+        # lirl bench train shares the run arguments but has no --steps, --eval-every, ...
+        value = getattr(args, flag.removeprefix("--").replace("-", "_"), None)
         if value is not None:
             typed.update(dict.fromkeys(paths, value))
     environment = _environment(args, default_scenario)
@@ -139,7 +175,7 @@ def _typed_settings(
         typed["env_id"], typed["env_kwargs"] = environment
     if args.async_envs:
         typed["vectorization"] = "async"
-    if args.no_progress:
+    if getattr(args, "no_progress", None):
         typed["progress"] = False
     return typed
 
@@ -232,7 +268,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"lirl train: could not write to {out}: {error.strerror or error}", file=sys.stderr)
         return 1
     print(
-        f"trained {result.config.agent} to step {result.state.step}; "
+        f"trained {result.config.agent} to step {result.state.step} on {result.device}; "
         f"checkpoint {result.last_checkpoint}"
     )
     return 0
