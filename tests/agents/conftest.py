@@ -27,7 +27,8 @@ def _one_thread() -> None:
 
 class FakeCoverageEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     """A Dict-observation env shaped like the coverage world, with a trivial task:
-    reward = first action component, 'coverage' grows with it; 20-step episodes."""
+    reward = first action component, 'coverage' grows with it; 20-step episodes.
+    Like the world, info has ``coverage_rate`` (ΔC/Δt) and ``collided`` (a hard turn)."""
 
     observation_space = MAP_SPACE
     action_space = gym.spaces.Box(-1, 1, (2,), np.float32)
@@ -51,7 +52,12 @@ class FakeCoverageEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self.t += 1
         gain = float(np.clip(action[0], 0, 1)) * 0.05
         self.coverage = min(1.0, self.coverage + gain)
-        return self._obs(), gain, False, self.t >= 20, {"coverage": self.coverage}
+        info = {
+            "coverage": self.coverage,
+            "coverage_rate": gain * 10.0,
+            "collided": bool(abs(action[1]) > 0.9),
+        }
+        return self._obs(), gain, False, self.t >= 20, info
 
 
 if "lirl-test/FakeCoverage-v0" not in gym.registry:

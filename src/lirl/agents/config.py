@@ -18,7 +18,9 @@ from typing import Any, Literal, TypeVar
 # One set of validators for every config in lirl.
 from lirl.world.config import _positive, _require
 
-AgentName = Literal["sac", "ddpg", "ppo"]
+AgentName = Literal["sac", "ddpg", "ppo", "lirl", "mb-i"]
+AGENTS = ("sac", "ddpg", "ppo", "lirl", "mb-i")
+LIRL_AGENTS = ("lirl", "mb-i")  # the agents a LirlConfig applies to
 QTarget = Literal["twin_q", "value", "paper"]
 NoiseKind = Literal["gaussian", "ou"]
 
@@ -164,6 +166,73 @@ class PPOConfig:
 
 
 @dataclass(frozen=True)
+class LirlConfig:
+    """LIRL's three parts on the SAC core (paper §3.2–3.4, §4.2; issue 8).
+
+    Each part switches off alone (the ablations of Table 3). Values the paper
+    gives are its own (α = 0.6, ε = 1e-5, β = 0.7, K = 5, β_U = 0.1,
+    γ_im = 0.3, T = 5); the others are ours, each named in ``docs/paper-notes.md``.
+    """
+
+    maer: bool = True  # §3.2: coverage-efficiency priorities + attention memory
+    lim: bool = True  # §3.3: the world model's imagined rows and z_t in the state
+    mspl: bool = True  # §3.4: adaptive n-step targets
+    # MAER priorities: p_i ∝ (ΔC_i/Δt_i + ε)^α, P(i) = β p_i + (1 − β)/N.
+    priority_exponent: float = 0.6
+    priority_epsilon: float = 1e-5
+    priority_mix: float = 0.7
+    importance_exponent: float = 0.0  # w ∝ (N·P(i))^−b; 0: no correction (the paper has none)
+    # MAER attention memory: K entries, m_t = Σ softmax(f(o_t)ᵀ g(M_i)) M_i.
+    memory_size: int = 128
+    memory_embed: int = 32
+    memory_hidden: int = 64
+    memory_pool: int = 4  # map thumbnail side stored per entry
+    memory_write_ratio: float = 1.5  # write when ΔC/Δt ≥ ratio × its running mean (or a collision)
+    memory_mean_rate: float = 0.01  # rate of that running mean
+    # MSPL: n ∈ 1..K, U ← (1 − β_U) U + β_U |δ^(1)|, n_t = argmin |δ^(n)| + λ U (n − 1).
+    horizon: int = 5
+    uncertainty_rate: float = 0.1
+    uncertainty_weight: float = 0.5
+    fixed_n: int | None = None
+    # LIM, as far as the batch assembly needs it (the world model owns the rest).
+    imagination_ratio: float = 0.3
+    imagination_horizon: int = 5
+
+    def __post_init__(self) -> None:
+        _require(
+            self.priority_exponent >= 0,
+            f"lirl.priority_exponent must be ≥ 0: {self.priority_exponent}",
+        )
+        _positive("lirl.priority_epsilon", self.priority_epsilon)
+        _unit("lirl.priority_mix", self.priority_mix)
+        _require(
+            self.importance_exponent >= 0,
+            f"lirl.importance_exponent must be ≥ 0: {self.importance_exponent}",
+        )
+        for name in ("memory_size", "memory_embed", "memory_hidden", "memory_pool", "horizon"):
+            _positive_int(f"lirl.{name}", getattr(self, name))
+        _positive_int("lirl.imagination_horizon", self.imagination_horizon)
+        _positive("lirl.memory_write_ratio", self.memory_write_ratio)
+        _unit("lirl.memory_mean_rate", self.memory_mean_rate)
+        _unit("lirl.uncertainty_rate", self.uncertainty_rate)
+        _require(
+            self.uncertainty_weight >= 0,
+            f"lirl.uncertainty_weight must be ≥ 0: {self.uncertainty_weight}",
+        )
+        _require(
+            0.0 <= self.imagination_ratio < 1.0,
+            f"lirl.imagination_ratio must lie in [0, 1), got {self.imagination_ratio!r}",
+        )
+        if self.fixed_n is not None:
+            _require(self.mspl, "lirl.fixed_n fixes MSPL's n: it needs MSPL on")
+            _positive_int("lirl.fixed_n", self.fixed_n)
+            _require(
+                self.fixed_n <= self.horizon,
+                f"lirl.fixed_n ({self.fixed_n}) must be ≤ lirl.horizon ({self.horizon})",
+            )
+
+
+@dataclass(frozen=True)
 class RunConfig:
     """One training run: which agent, where, how long, and how often to log and save."""
 
@@ -189,9 +258,16 @@ class RunConfig:
     sac: SACConfig = field(default_factory=SACConfig)
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
+    lirl: LirlConfig = field(default_factory=LirlConfig)
 
     def __post_init__(self) -> None:
-        _require(self.agent in ("sac", "ddpg", "ppo"), f"agent must be sac|ddpg|ppo: {self.agent}")
+        _require(self.agent in AGENTS, f"agent must be one of {'|'.join(AGENTS)}: {self.agent}")
+        if self.agent == "mb-i":
+            _require(
+                self.lirl.lim and not self.lirl.maer and not self.lirl.mspl,
+                "agent mb-i is SAC with the imagination module only: "
+                "lirl.lim must be on, lirl.maer and lirl.mspl off",
+            )
         _positive_int("total_steps", self.total_steps)
         _positive_int("n_envs", self.n_envs)
         _require(
@@ -212,6 +288,13 @@ class RunConfig:
         _positive_int("keep_checkpoints", self.keep_checkpoints)
         _positive_int("log_every", self.log_every)
         _positive_int("torch_threads", self.torch_threads)
+        if self.agent in LIRL_AGENTS:
+            _require(
+                2 * max(self.lirl.horizon, self.lirl.imagination_horizon) * self.n_envs
+                <= self.buffer_capacity,
+                f"buffer_capacity ({self.buffer_capacity}) is too small for "
+                f"{self.lirl.horizon}-step windows on {self.n_envs} envs",
+            )
 
 
 def config_to_dict(config: RunConfig) -> dict[str, Any]:
@@ -241,6 +324,7 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
         "sac": SACConfig,
         "ddpg": DDPGConfig,
         "ppo": PPOConfig,
+        "lirl": LirlConfig,
     }
     top = {k: v for k, v in data.items() if k not in parts}
     nested: dict[str, Any] = {k: _build(cls, dict(data.get(k, {}))) for k, cls in parts.items()}

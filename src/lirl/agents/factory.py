@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 
 import lirl  # noqa: F401  (registers the lirl/* ids)
-from lirl.agents.config import RunConfig
+from lirl.agents.config import LIRL_AGENTS, RunConfig
 
 
 class Agent(Protocol):
@@ -49,8 +49,12 @@ def action_dim(space: gym.Space[Any]) -> int:
 def make_agent(
     config: RunConfig, observation_space: gym.Space[Any], action_space: gym.Space[Any]
 ) -> Any:
-    """A fresh SAC, DDPG or PPO for these spaces."""
+    """A fresh SAC, DDPG, PPO, LIRL or MB-I for these spaces."""
     dim = action_dim(action_space)
+    if config.agent in LIRL_AGENTS:
+        from lirl.agents.lirl import make_lirl
+
+        return make_lirl(config, observation_space, dim)
     if config.agent == "sac":
         from lirl.agents.sac import SAC
 

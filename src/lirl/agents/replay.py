@@ -8,9 +8,12 @@ the next slot, which is marked as not starting a transition, and the reset
 observation starts after it; one wasted slot per episode.
 
 Storage and sampling are separate: :class:`ReplayBuffer` stores and gathers
-by index, a sampler (:class:`UniformSampler` here; MAER's prioritised sampler
-next) chooses the indices. A :class:`Batch` carries its indices and optional
-importance weights so a prioritised replay can update priorities from TD errors.
+by index, a sampler (:class:`UniformSampler` here, MAER's
+:class:`~lirl.agents.maer.PrioritizedReplay`) chooses the indices. A
+:class:`Batch` carries its indices, optional importance weights and an
+optional :class:`~lirl.agents.windows.Window` of the steps that follow, so a
+prioritised replay can keep per-experience state and a return estimator
+(MSPL) can read the next K rewards and observations.
 """
 
 from __future__ import annotations
@@ -18,13 +21,16 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import gymnasium as gym
 import numpy as np
 import torch
 
 from lirl.agents.encoder import Observation
+
+if TYPE_CHECKING:
+    from lirl.agents.windows import Window
 
 
 @dataclass
@@ -45,6 +51,7 @@ class Batch:
     slot: np.ndarray
     weight: torch.Tensor | None = None
     discount: torch.Tensor | None = None  # γ^n per sample for n-step targets; None: γ
+    window: Window | None = None  # the K steps after each of the first len(window) rows
 
     def __len__(self) -> int:
         return int(self.action.shape[0])
@@ -63,6 +70,11 @@ def _obs_spaces(space: gym.Space[Any]) -> dict[str, gym.spaces.Box]:
     raise ValueError(f"replay supports Box and Dict-of-Box observations, got {space}")
 
 
+def replay_slots(capacity: int, n_envs: int) -> int:
+    """Slots per env of a buffer of ``capacity`` (per-slot state elsewhere is sized by it)."""
+    return math.ceil(capacity / n_envs)
+
+
 class ReplayBuffer:
     """Ring buffer of transitions for ``n_envs`` lock-stepped environments."""
 
@@ -76,7 +88,7 @@ class ReplayBuffer:
         if capacity < 2 * n_envs:
             raise ValueError(f"capacity {capacity} must hold at least two slots per env")
         self.n_envs = n_envs
-        self.slots = math.ceil(capacity / n_envs)
+        self.slots = replay_slots(capacity, n_envs)
         self._spaces = _obs_spaces(observation_space)
         self.is_dict = isinstance(observation_space, gym.spaces.Dict)
         shape = (n_envs, self.slots)
@@ -116,9 +128,13 @@ class ReplayBuffer:
         next_obs: Any,
         terminated: np.ndarray,
         done: np.ndarray,
-    ) -> None:
+    ) -> np.ndarray:
         """Store one step of every env. ``next_obs`` is the true o_{t+1} (the final
-        observation where ``done``), not the reset observation of a new episode."""
+        observation where ``done``), not the reset observation of a new episode.
+
+        Returns the slot each env's transition went to (slot + 1, holding o_{t+1},
+        is now invalid), so per-slot state kept elsewhere (priorities) can follow."""
+        written = self.head.copy()
         for e in range(self.n_envs):
             slot = int(self.head[e])
             nxt = (slot + 1) % self.slots
@@ -133,6 +149,7 @@ class ReplayBuffer:
             self.head[e] = (slot + step) % self.slots
             self.filled[e] = min(self.slots, max(int(self.filled[e]), slot + 2))
         self.added += self.n_envs
+        return written
 
     def gather(self, env_index: np.ndarray, slot: np.ndarray, device: torch.device) -> Batch:
         nxt = (slot + 1) % self.slots
@@ -198,7 +215,7 @@ class ReplayBuffer:
 
 
 class Sampler(Protocol):
-    """Chooses which stored transitions make a batch (uniform here; MAER's p_i next)."""
+    """Chooses which stored transitions make a batch (uniform here; MAER's p_i in maer.py)."""
 
     def sample(self, buffer: ReplayBuffer, batch_size: int, device: torch.device) -> Batch: ...
 
@@ -209,19 +226,28 @@ class UniformSampler:
     def __init__(self, rng: np.random.Generator) -> None:
         self.rng = rng
 
-    def sample(self, buffer: ReplayBuffer, batch_size: int, device: torch.device) -> Batch:
+    def indices(self, buffer: ReplayBuffer, count: int) -> tuple[np.ndarray, np.ndarray]:
+        """``count`` (env, slot) pairs, each stored transition with probability 1/len(buffer).
+
+        Slots are drawn over ``[0, max filled)`` for every env (not each env's own
+        ``filled``), so envs whose rings filled at different rates stay equally likely.
+        """
         if len(buffer) == 0:
             raise ValueError("cannot sample from an empty replay buffer")
         env_parts: list[np.ndarray] = []
         slot_parts: list[np.ndarray] = []
-        need = batch_size
+        need = count
+        top = int(buffer.filled.max())
         # Invalid slots (one per episode end, one per env head) are rare: rejection is cheap.
         while need > 0:
             n = need + need // 8 + 4
             env = self.rng.integers(0, buffer.n_envs, size=n)
-            slot = (self.rng.random(n) * buffer.filled[env]).astype(np.int64)
+            slot = (self.rng.random(n) * top).astype(np.int64)
             keep = buffer.valid[env, slot]
             env_parts.append(env[keep][:need])
             slot_parts.append(slot[keep][:need])
             need -= len(env_parts[-1])
-        return buffer.gather(np.concatenate(env_parts), np.concatenate(slot_parts), device)
+        return np.concatenate(env_parts), np.concatenate(slot_parts)
+
+    def sample(self, buffer: ReplayBuffer, batch_size: int, device: torch.device) -> Batch:
+        return buffer.gather(*self.indices(buffer, batch_size), device)

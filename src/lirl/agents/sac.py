@@ -48,13 +48,18 @@ class SAC:
         config: SACConfig | None = None,
         encoder_config: EncoderConfig | None = None,
         device: str | torch.device = "cpu",
+        encoder: nn.Module | None = None,
     ) -> None:
+        """``encoder`` replaces the default one (LIRL's augmented state s_t = [o; m; z]);
+        it must expose ``feature_dim``."""
         self.config = config or SACConfig()
         self.device = torch.device(device)
         self.action_dim = action_dim
         cfg = self.config
-        self.encoder = make_encoder(observation_space, encoder_config or EncoderConfig())
-        feat = int(self.encoder.feature_dim)
+        if encoder is None:
+            encoder = make_encoder(observation_space, encoder_config or EncoderConfig())
+        self.encoder: nn.Module = encoder
+        feat = int(cast(int, self.encoder.feature_dim))
         self.actor = TanhGaussianActor(feat, action_dim, cfg.hidden, cfg.log_std_bounds)
         self.critic = EnsembleQ(feat, action_dim, cfg.hidden, members=2)
         self.value = ValueHead(feat, cfg.hidden)
@@ -120,6 +125,7 @@ class SAC:
                 target_value=self.target_value,
                 alpha=alpha,
                 gamma=self.config.gamma,
+                target_encoder=self.target_encoder,
             )
             y = (target_fn or self.target_fn)(inputs)
         q = self.critic(features, batch.action)

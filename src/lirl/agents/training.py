@@ -1,7 +1,10 @@
-"""The training loop (paper Algorithm 1, without MAER/LIM/MSPL): act, step, store, update.
+"""The training loop (paper Algorithm 1): act, step, store, update.
 
-:func:`train` runs SAC or DDPG off-policy (:func:`_off_policy`) and PPO on-policy
-(:func:`_on_policy`) on ``n_envs`` vectorised environments, with the
+:func:`train` runs SAC, DDPG and LIRL off-policy (:func:`_off_policy`) and PPO on-policy
+(:func:`_on_policy`) on ``n_envs`` vectorised environments. An agent may bring
+its own batch assembly (``make_sampler``; LIRL's MAER + imagination) and hear
+of each stored step (``observe``; LIRL's priorities and memory, Algorithm 1
+lines 8–9); the loop is the same for all. The
 machinery living once around them: TensorBoard and a progress bar
 (:class:`~lirl.agents.run_log.RunLog`), periodic evaluation, atomic
 checkpoints that hold everything a resume needs (networks, optimisers,
@@ -268,7 +271,9 @@ def _off_policy(run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
     envs = make_vector_env(cfg)
     space = envs.single_action_space
     assert isinstance(space, gym.spaces.Box)
-    sampler = UniformSampler(state.rng)
+    make_sampler = getattr(agent, "make_sampler", None)
+    sampler = make_sampler(state.rng) if make_sampler else UniformSampler(state.rng)
+    observe = getattr(agent, "observe", None)
     episodes = _Episodes(run, log, csv_out)
     device = torch.device("cpu")
     try:
@@ -280,7 +285,11 @@ def _off_policy(run: Run, log: RunLog, csv_out: _EpisodeCsv) -> None:
                 action = agent.act(obs)
             next_obs, reward, terminated, truncated, infos = envs.step(scale_action(action, space))
             done = np.logical_or(terminated, truncated)
-            buffer.add(obs, action, reward, _true_next_obs(next_obs, infos, done), terminated, done)
+            written = buffer.add(
+                obs, action, reward, _true_next_obs(next_obs, infos, done), terminated, done
+            )
+            if observe is not None:
+                observe(obs, action, reward, written, infos, done)
             if hasattr(agent, "reset_noise") and done.any():
                 agent.reset_noise(done)
             obs = next_obs

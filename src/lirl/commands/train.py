@@ -1,4 +1,9 @@
-"""``lirl train``: train SAC, DDPG or PPO on a scenario, or resume a killed run."""
+"""``lirl train``: train SAC, DDPG, PPO, LIRL or MB-I on a scenario, or resume a killed run.
+
+LIRL's ablations (Table 3) are one flag each: ``--no-maer``, ``--no-lim``,
+``--no-mspl``, ``--fixed-n N``. A flag that would mean nothing for the agent
+asked for is refused (:func:`lirl_config`), not silently ignored.
+"""
 
 from __future__ import annotations
 
@@ -14,11 +19,52 @@ SCENARIO_IDS = {
 }
 
 
+AGENT_CHOICES = ("sac", "ddpg", "ppo", "lirl", "mb-i")
+
+
+def lirl_config(agent: str, no_maer: bool, no_lim: bool, no_mspl: bool, fixed_n: int | None) -> Any:
+    """The LirlConfig the component flags ask for; ValueError (one line) when they conflict."""
+    from dataclasses import replace
+
+    from lirl.agents.config import LIRL_AGENTS, LirlConfig
+
+    given = [
+        flag
+        for flag, on in (
+            ("--no-maer", no_maer),
+            ("--no-lim", no_lim),
+            ("--no-mspl", no_mspl),
+            ("--fixed-n", fixed_n is not None),
+        )
+        if on
+    ]
+    if agent not in LIRL_AGENTS:
+        if given:
+            raise ValueError(f"{', '.join(given)} switch LIRL's parts; --agent {agent} has none")
+        return LirlConfig()
+    if agent == "mb-i":
+        if given:
+            raise ValueError(
+                f"--agent mb-i is SAC with the imagination module only: {', '.join(given)} "
+                "would change what it is"
+            )
+        return LirlConfig(maer=False, lim=True, mspl=False)
+    if fixed_n is not None and no_mspl:
+        raise ValueError("--fixed-n N fixes MSPL's n; it cannot go with --no-mspl")
+    config = replace(LirlConfig(), maer=not no_maer, lim=not no_lim, mspl=not no_mspl)
+    return replace(config, fixed_n=fixed_n)
+
+
 def add_parser(subparsers: Any) -> None:
     parser = subparsers.add_parser(
-        "train", help="train an RL agent (sac, ddpg, ppo); checkpoints and TensorBoard in --out"
+        "train",
+        help="train an RL agent (sac, ddpg, ppo, lirl, mb-i); checkpoints and TensorBoard in --out",
     )
-    parser.add_argument("--agent", choices=("sac", "ddpg", "ppo"), default="sac")
+    parser.add_argument("--agent", choices=AGENT_CHOICES, default="sac")
+    parser.add_argument("--no-maer", action="store_true", help="lirl: uniform replay, no memory")
+    parser.add_argument("--no-lim", action="store_true", help="lirl: no world model/imagination")
+    parser.add_argument("--no-mspl", action="store_true", help="lirl: one-step targets")
+    parser.add_argument("--fixed-n", type=int, metavar="N", help="lirl: MSPL with n fixed to N")
     parser.add_argument(
         "--scenario",
         default="office",
@@ -71,6 +117,7 @@ def build_config(args: argparse.Namespace) -> Any:
         eval_episodes=args.eval_episodes,
         torch_threads=args.threads,
         progress=not args.no_progress,
+        lirl=lirl_config(args.agent, args.no_maer, args.no_lim, args.no_mspl, args.fixed_n),
     )
     if args.learning_starts is not None:
         config = replace(config, learning_starts=args.learning_starts)

@@ -1,0 +1,103 @@
+"""MSPL: adaptive n-step targets for SAC's critic (paper §3.4; Algorithm 1, line 15).
+
+For each real transition of a batch, with its :class:`~lirl.agents.windows.Window`
+of the L ≤ K steps that follow it in its own episode (K = 5, §4.2):
+
+1. b(s_{t+k}) for k = 0..K with the *target* encoder and the bootstrap b of
+   the configured SAC target (:data:`~lirl.agents.sac_targets.BOOTSTRAPS`):
+   V in §3.4's formulas is the state value SAC's critic regresses towards, so
+   n = 1 gives exactly SAC's one-step target.
+2. G^(n) = Σ_{k<n} γ^k r_{t+k} + γ^n b(s_{t+n}) for n = 1..L (no bootstrap
+   after a termination; n > L is not offered: returns stop at episode ends).
+3. δ^(n) = G^(n) − b(s_t).
+4. U ← (1 − β_U) U + β_U |δ^(1)|, β_U = 0.1, kept per experience (replay slot),
+   updated each time it is sampled, reset when its slot is overwritten.
+5. n_t = argmin_n |δ^(n)| + λ U (n − 1) — the penalty grows with n (issue 8:
+   §3.4's λU(s_t) is the same for every n and could not change the choice);
+   the smallest n wins ties. ``fixed_n`` replaces the choice by min(N, L).
+6. y = G^(n_t), the critic's target. Imagined rows (after the window's rows)
+   have no window and no identity: they get the one-step target.
+
+The mean chosen n and mean U are reported with each update (``mspl/*``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from lirl.agents.config import LirlConfig
+from lirl.agents.sac_targets import Bootstrap, TargetInputs
+from lirl.agents.windows import flatten_steps
+
+
+def n_step_returns(
+    reward: torch.Tensor, terminated: torch.Tensor, bootstrap: torch.Tensor, gamma: float
+) -> torch.Tensor:
+    """G^(n), n = 1..K, shape (B, K), from rewards r_{t..t+K−1}, termination flags and
+    b(s_{t+1..t+K}), all (B, K). Entries past an episode's end are meaningless."""
+    horizon = reward.shape[1]
+    powers = gamma ** torch.arange(horizon + 1, dtype=reward.dtype, device=reward.device)
+    discounted = torch.cumsum(reward * powers[:horizon], dim=1)
+    alive = torch.cumprod(1.0 - terminated, dim=1)  # no termination within the first n steps
+    return discounted + powers[1:] * alive * bootstrap
+
+
+def select_n(
+    delta: torch.Tensor, uncertainty: torch.Tensor, weight: float, length: torch.Tensor
+) -> torch.Tensor:
+    """argmin_n |δ^(n)| + λ U (n − 1) over n ≤ length, as a 0-based index (B,)."""
+    steps = torch.arange(delta.shape[1], device=delta.device)
+    score = delta.abs() + weight * uncertainty[:, None] * steps
+    score = score.masked_fill(steps[None] >= length[:, None], float("inf"))
+    return score.argmin(dim=1)  # first minimum: the shortest n on ties
+
+
+class AdaptiveNStep:
+    """The target function (``SAC.update(batch, target_fn)``) of steps 1–6, with its U."""
+
+    def __init__(self, config: LirlConfig, n_envs: int, slots: int, bootstrap: Bootstrap) -> None:
+        self.horizon = config.horizon
+        self.rate = config.uncertainty_rate
+        self.weight = config.uncertainty_weight
+        self.fixed_n = config.fixed_n
+        self.bootstrap = bootstrap
+        self.uncertainty = np.zeros((n_envs, slots), dtype=np.float32)
+        self.stats: dict[str, float] = {}
+
+    def forget(self, written: np.ndarray) -> None:
+        """A new experience in slot ``written[e]`` of each env starts with U = 0."""
+        self.uncertainty[np.arange(len(written)), written] = 0.0
+
+    @torch.no_grad()
+    def __call__(self, x: TargetInputs) -> torch.Tensor:
+        window = x.batch.window
+        if window is None or x.target_encoder is None:
+            raise ValueError("MSPL needs the batch's window and the target encoder")
+        rows, horizon = len(window), window.horizon
+        features = x.target_encoder(flatten_steps(window.obs))
+        values = self.bootstrap(x, features).view(rows, horizon + 1)
+        returns = n_step_returns(window.reward, window.terminated, values[:, 1:], x.gamma)
+        delta = returns - values[:, :1]
+        env, slot = x.batch.env_index[:rows], x.batch.slot[:rows]
+        u = (1.0 - self.rate) * self.uncertainty[env, slot] + self.rate * (
+            delta[:, 0].abs().cpu().numpy()
+        )
+        self.uncertainty[env, slot] = u
+        if self.fixed_n is None:
+            chosen = select_n(
+                delta, torch.from_numpy(u).to(delta.device), self.weight, window.length
+            )
+        else:
+            chosen = window.length.clamp(max=self.fixed_n) - 1
+        y = returns.gather(1, chosen[:, None]).squeeze(1)
+        self.stats = {
+            "mspl/n_mean": float(chosen.float().mean()) + 1.0,
+            "mspl/uncertainty_mean": float(u.mean()),
+        }
+        if rows == len(x.batch):
+            return y
+        rest = x.batch.reward[rows:] + x.discount()[rows:] * self.bootstrap(
+            x, x.next_features[rows:]
+        )
+        return torch.cat([y, rest])

@@ -1,0 +1,225 @@
+"""LIRL = SAC + MAER + LIM + MSPL: each flag removes its part, all off is SAC, resume is exact."""
+
+from __future__ import annotations
+
+import importlib.util
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import torch
+
+from lirl.agents.config import LirlConfig, RunConfig, SACConfig
+from lirl.agents.controller import load_policy_controller
+from lirl.agents.encoder import MapLidarEncoder, Observation
+from lirl.agents.lirl import LIRL, Policy, make_lirl
+from lirl.agents.replay import Batch, ReplayBuffer, UniformSampler
+from lirl.agents.sac import SAC
+from lirl.agents.training import build_run, train
+from lirl.agents.windows import Window
+from lirl.cli import main
+from lirl.commands.train import lirl_config
+
+from .conftest import MAP_SPACE, FakeCoverageEnv
+from .test_replay import obs_at
+from .test_training import tiny
+
+SMALL = SACConfig(batch_size=16, hidden=(16,))
+
+
+def filled_buffer(agent: LIRL | None = None, steps: int = 60) -> ReplayBuffer:
+    """Episodes of 9 steps; ``agent`` observes each step as the training loop has it do."""
+    buffer = ReplayBuffer(MAP_SPACE, 2, capacity=100)
+    rng = np.random.default_rng(0)
+    for t in range(steps):
+        done = np.array([t % 9 == 8])
+        action = rng.uniform(-1, 1, (1, 2)).astype(np.float32)
+        reward = rng.random(1)
+        written = buffer.add(obs_at(t), action, reward, obs_at(t + 1), done, done)
+        if agent is not None:
+            infos = {"coverage_rate": rng.random(1), "collided": rng.random(1) < 0.1}
+            agent.observe(obs_at(t), action, reward, written, infos, done)
+    return buffer
+
+
+def test_with_every_part_off_the_update_is_sacs() -> None:
+    torch.manual_seed(0)
+    sac = SAC(MAP_SPACE, 2, SMALL)
+    torch.manual_seed(0)
+    off = LirlConfig(maer=False, lim=False, mspl=False)
+    lirl = LIRL(MAP_SPACE, 2, off, SMALL, n_envs=1, capacity=100)
+    buffer = filled_buffer()
+    plain = UniformSampler(np.random.default_rng(3)).sample(buffer, 16, torch.device("cpu"))
+    composed = lirl.make_sampler(np.random.default_rng(3)).sample(buffer, 16, torch.device("cpu"))
+    assert np.array_equal(plain.slot, composed.slot) and composed.window is None
+    for _ in range(3):
+        torch.manual_seed(1)
+        expected = sac.update(plain)
+        torch.manual_seed(1)
+        assert lirl.update(composed) == expected
+    for a, b in zip(sac.online.parameters(), lirl.sac.online.parameters(), strict=True):
+        assert torch.equal(a, b)
+    for a, b in zip(sac.actor.parameters(), lirl.sac.actor.parameters(), strict=True):
+        assert torch.equal(a, b)
+
+
+class FakeWorldModel:
+    """The :class:`~lirl.agents.lirl.WorldModel` interface at its smallest: z = mean lidar."""
+
+    latent_dim = 3
+
+    def __init__(self) -> None:
+        self.trained_on: list[int] = []
+
+    def latent(self, obs: Observation) -> torch.Tensor:
+        assert isinstance(obs, dict)
+        return obs["lidar"].float().mean(dim=1, keepdim=True).expand(-1, 3)
+
+    def uncertainty(self, obs: Observation) -> torch.Tensor:
+        assert isinstance(obs, dict)
+        return torch.ones(obs["lidar"].shape[0])
+
+    def train_step(self, sequences: Window) -> dict[str, float]:
+        self.trained_on.append(len(sequences))
+        return {"lim/elbo": 0.0}
+
+    def imagine(self, obs: Observation, policy: Policy, horizon: int) -> Batch:
+        assert isinstance(obs, dict)
+        start = {k: v.repeat_interleave(horizon, dim=0) for k, v in obs.items()}
+        n = start["lidar"].shape[0]
+        return Batch(
+            obs=start, action=policy(start), reward=torch.zeros(n), next_obs=start,
+            terminated=torch.zeros(n), env_index=np.full(n, -1), slot=np.full(n, -1),
+        )  # fmt: skip
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"trained": torch.tensor(len(self.trained_on))}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.trained_on = [0] * int(state["trained"])
+
+
+def test_a_world_model_fills_its_share_of_the_batch_and_its_latent_enters_the_state() -> None:
+    model = FakeWorldModel()
+    agent = LIRL(MAP_SPACE, 2, LirlConfig(), SMALL, n_envs=1, capacity=100, world_model=model)
+    base = MapLidarEncoder((12, 16, 16), 8, replace_encoder())
+    entry = 12 * 4 * 4 + 8 + 2 + 2
+    assert agent.sac.encoder.feature_dim == base.feature_dim + entry + 3 + 1
+    buffer = filled_buffer(agent)
+    sampler = agent.make_sampler(np.random.default_rng(0))
+    for size in (16, 20, 33):
+        batch = sampler.sample(buffer, size, torch.device("cpu"))
+        imagined = round(0.3 * size)
+        assert len(batch) == size and int((batch.env_index == -1).sum()) == imagined
+        assert batch.window is not None and len(batch.window) == size - imagined
+    metrics = agent.update(sampler.sample(buffer, 16, torch.device("cpu")))
+    assert model.trained_on == [16 - 5] and "lim/elbo" in metrics and "mspl/n_mean" in metrics
+
+
+def replace_encoder() -> Any:
+    from lirl.agents.config import EncoderConfig
+
+    return EncoderConfig()
+
+
+@pytest.mark.parametrize(
+    ("config", "memory", "priorities", "mspl"),
+    [
+        (LirlConfig(lim=False), True, True, True),
+        (LirlConfig(lim=False, maer=False), False, False, True),
+        (LirlConfig(lim=False, mspl=False), True, True, False),
+    ],
+    ids=["lirl-no-lim", "no-maer", "no-mspl"],
+)
+def test_each_flag_removes_its_part(
+    config: LirlConfig, memory: bool, priorities: bool, mspl: bool
+) -> None:
+    agent = LIRL(MAP_SPACE, 2, config, SMALL, n_envs=1, capacity=100)
+    assert (agent.memory is not None) == memory
+    assert isinstance(agent.sac.encoder, MapLidarEncoder) == (not memory)
+    assert (agent.priorities is not None) == priorities
+    assert (agent.mspl is not None) == mspl
+    batch = agent.make_sampler(np.random.default_rng(0)).sample(
+        filled_buffer(agent), 16, torch.device("cpu")
+    )
+    assert (batch.window is not None) == mspl
+    assert ("mspl/n_mean" in agent.update(batch)) == mspl
+
+
+def test_observe_gives_priorities_from_coverage_rate_and_writes_memory() -> None:
+    agent = LIRL(MAP_SPACE, 2, LirlConfig(lim=False), SMALL, n_envs=2, capacity=100)
+    buffer = ReplayBuffer(MAP_SPACE, 2, capacity=100, n_envs=2)
+    infos = {"coverage_rate": np.array([0.5, 0.0]), "collided": np.array([False, True])}
+    done = np.zeros(2, bool)
+    action = np.zeros((2, 2), np.float32)
+    written = buffer.add(obs_at(0, 2), action, np.ones(2), obs_at(1, 2), done, done)
+    agent.observe(obs_at(0, 2), action, np.ones(2), written, infos, done)
+    assert agent.priorities is not None and agent.writer is not None
+    assert agent.priorities.leaves[:, 0] == pytest.approx([(0.5 + 1e-5) ** 0.6, 1e-5**0.6])
+    assert np.array_equal(agent.priorities.leaves > 0, buffer.valid)
+    assert agent.writer.bank.count == 2  # one efficient step, one collision
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--agent", "ppo", "--no-maer"], "--no-maer switch LIRL's parts; --agent ppo has none"),
+        (["--agent", "sac", "--fixed-n", "3"], "--agent sac has none"),
+        (["--agent", "mb-i", "--no-lim"], "mb-i is SAC with the imagination module only"),
+        (["--agent", "lirl", "--no-mspl", "--fixed-n", "2"], "cannot go with --no-mspl"),
+        (["--agent", "lirl", "--fixed-n", "9"], "lirl.fixed_n (9) must be ≤ lirl.horizon (5)"),
+    ],
+)
+def test_meaningless_flag_combinations_are_refused_in_one_line(
+    argv: list[str], message: str, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    assert main(["train", *argv, "--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+    assert not (tmp_path / "run").exists()
+
+
+def test_flags_build_the_ablation_configs() -> None:
+    assert lirl_config("lirl", False, False, False, None) == LirlConfig()
+    assert lirl_config("lirl", True, True, False, 3) == LirlConfig(maer=False, lim=False, fixed_n=3)
+    assert lirl_config("mb-i", False, False, False, None) == LirlConfig(maer=False, mspl=False)
+    with pytest.raises(ValueError, match="mb-i is SAC with the imagination module only"):
+        RunConfig(agent="mb-i")
+
+
+@pytest.mark.skipif(
+    importlib.util.find_spec("lirl.agents.world_model") is not None,
+    reason="the world model is in this checkout",
+)
+def test_lim_without_the_world_model_module_is_refused_clearly() -> None:
+    from lirl.world.env import CoverageEnv
+
+    env = CoverageEnv()
+    with pytest.raises(ValueError, match="train with --no-lim"):
+        make_lirl(RunConfig(agent="lirl"), env.observation_space, 2)
+
+
+def test_a_lirl_run_resumes_exactly_memory_priorities_and_uncertainty_included(
+    tmp_path: Path,
+) -> None:
+    config = tiny("lirl", total_steps=100, checkpoint_every=100, lirl=LirlConfig(lim=False))
+    first = train(config, tmp_path)
+    resumed = build_run(replace(config, total_steps=200), tmp_path, resume=True)
+    a, b = first.agent, resumed.agent
+    assert a.writer.bank.count > 0 and float(a.mspl.uncertainty.max()) > 0
+    assert np.array_equal(a.priorities.tree, b.priorities.tree)  # inner sums rebuilt exactly
+    assert torch.equal(a.writer.bank.entries, b.writer.bank.entries)
+    assert a.writer.mean_efficiency == b.writer.mean_efficiency
+    assert np.array_equal(a.mspl.uncertainty, b.mspl.uncertainty)
+    for x, y in zip(a.sac.online.parameters(), b.sac.online.parameters(), strict=True):
+        assert torch.equal(x, y)
+    draws = [
+        run.agent.priorities.indices(run.buffer, 64, np.random.default_rng(5))
+        for run in (first, resumed)
+    ]
+    assert all(np.array_equal(p, q) for p, q in zip(*draws, strict=True))
+    assert train(replace(config, total_steps=200), tmp_path, resume=True).state.step == 200
+    action = load_policy_controller(tmp_path).act(FakeCoverageEnv().reset()[0], {})
+    assert action.shape == (2,) and np.all(np.abs(action) <= 1)
