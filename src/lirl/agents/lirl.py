@@ -288,15 +288,22 @@ def join(real: Batch, imagined: Batch) -> Batch:
 
 
 def build_world_model(
-    observation_space: gym.Space[Any], action_dim: int, config: LirlConfig, device: str
+    observation_space: gym.Space[Any],
+    action_dim: int,
+    config: LirlConfig,
+    device: str,
+    agent: str = "lirl",
 ) -> WorldModel:
     """LIM's world model, from :mod:`lirl.agents.world_model` (refused clearly if absent)."""
     try:
         from lirl.agents.world_model import build_world_model as build
     except ImportError as error:
+        advice = (
+            "train with --no-lim" if agent == "lirl" else f"--agent {agent} cannot run without it"
+        )
         raise ValueError(
             "the latent imagination module (lirl.agents.world_model.build_world_model) "
-            f"is not in this checkout ({error}); train with --no-lim"
+            f"is not in this checkout ({error}); {advice}"
         ) from error
     model: WorldModel = build(observation_space, action_dim, config, device)
     return model
@@ -308,7 +315,9 @@ def make_lirl(
     """The ``lirl`` or ``mb-i`` agent of a run config (mb-i: SAC + LIM only, §4.2)."""
     world_model = None
     if config.lirl.lim:
-        world_model = build_world_model(observation_space, action_dim, config.lirl, device)
+        world_model = build_world_model(
+            observation_space, action_dim, config.lirl, device, config.agent
+        )
     return LIRL(
         observation_space,
         action_dim,

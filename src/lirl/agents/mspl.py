@@ -3,7 +3,8 @@
 For each real transition of a batch, with its :class:`~lirl.agents.windows.Window`
 of the L ≤ K steps that follow it in its own episode (K = 5, §4.2):
 
-1. b(s_{t+k}) for k = 0..K with the *target* encoder and the bootstrap b of
+1. b(s_{t+k}) for k = 0..K with the *target* encoder (o_{t+1}'s features are
+   the ones SAC already computed) and the bootstrap b of
    the configured SAC target (:data:`~lirl.agents.sac_targets.BOOTSTRAPS`):
    V in §3.4's formulas is the state value SAC's critic regresses towards, so
    n = 1 gives exactly SAC's one-step target.
@@ -28,7 +29,7 @@ import torch
 
 from lirl.agents.config import LirlConfig
 from lirl.agents.sac_targets import Bootstrap, TargetInputs
-from lirl.agents.windows import flatten_steps
+from lirl.agents.windows import Window, flatten_steps
 
 
 def n_step_returns(
@@ -69,14 +70,28 @@ class AdaptiveNStep:
         """A new experience in slot ``written[e]`` of each env starts with U = 0."""
         self.uncertainty[np.arange(len(written)), written] = 0.0
 
+    @staticmethod
+    def step_features(x: TargetInputs, window: Window) -> torch.Tensor:
+        """Target-encoder features of o_t … o_{t+K}, (B·(K + 1), F); o_{t+1}'s are SAC's own
+        ``next_features`` (one of the K + 1 encoder passes saved)."""
+        assert x.target_encoder is not None
+        rows, horizon = len(window), window.horizon
+        others = [0, *range(2, horizon + 1)]
+        obs = window.obs
+        picked = (
+            {k: v[:, others] for k, v in obs.items()} if isinstance(obs, dict) else obs[:, others]
+        )
+        encoded = x.target_encoder(flatten_steps(picked)).view(rows, horizon, -1)
+        nxt = x.next_features[:rows, None]
+        return torch.cat([encoded[:, :1], nxt, encoded[:, 1:]], dim=1).flatten(0, 1)
+
     @torch.no_grad()
     def __call__(self, x: TargetInputs) -> torch.Tensor:
         window = x.batch.window
         if window is None or x.target_encoder is None:
             raise ValueError("MSPL needs the batch's window and the target encoder")
         rows, horizon = len(window), window.horizon
-        features = x.target_encoder(flatten_steps(window.obs))
-        values = self.bootstrap(x, features).view(rows, horizon + 1)
+        values = self.bootstrap(x, self.step_features(x, window)).view(rows, horizon + 1)
         returns = n_step_returns(window.reward, window.terminated, values[:, 1:], x.gamma)
         delta = returns - values[:, :1]
         env, slot = x.batch.env_index[:rows], x.batch.slot[:rows]

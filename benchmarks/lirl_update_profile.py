@@ -1,0 +1,114 @@
+"""Where a LIRL update's time goes, beside SAC's, on office observations (issue 8, "Speed").
+
+Fills one replay with random-action office steps (the LIRL agent observes each,
+so priorities and memory are real), then times, as medians over ``--repeats``:
+
+* SAC: uniform batch assembly, and one update;
+* LIRL (MAER + MSPL, no LIM — the world model is another branch): batch
+  assembly (P(i) draw, gather, K-step windows), the MSPL target alone
+  (K + 1 target-encoder passes and bootstraps), the memory read alone, and one
+  whole update.
+
+Same encoder, batch size and thread count for both.
+
+    python benchmarks/lirl_update_profile.py --steps 3000 --batch 128 --repeats 30
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from collections.abc import Callable
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+import lirl  # noqa: F401
+from lirl.agents.config import LirlConfig, SACConfig
+from lirl.agents.lirl import LIRL
+from lirl.agents.replay import ReplayBuffer, UniformSampler
+from lirl.agents.sac import SAC
+from lirl.agents.sac_targets import TargetInputs
+
+
+def median_ms(fn: Callable[[], object], repeats: int) -> float:
+    fn()
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times) * 1e3
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--steps", type=int, default=3000)
+    parser.add_argument("--batch", type=int, default=128)
+    parser.add_argument("--repeats", type=int, default=30)
+    parser.add_argument("--threads", type=int, default=1)
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    torch.manual_seed(0)
+
+    env = gym.make("lirl/Office-v0")
+    sac_config = SACConfig(batch_size=args.batch)
+    agent = LIRL(env.observation_space, 2, LirlConfig(lim=False), sac_config, capacity=10_000)
+    sac = SAC(env.observation_space, 2, sac_config)
+    buffer = ReplayBuffer(env.observation_space, 2, 10_000, 1)
+    rng = np.random.default_rng(0)
+    obs, _ = env.reset(seed=0)
+    for _ in range(args.steps):
+        action = rng.uniform(-1, 1, 2).astype(np.float32)
+        nxt, reward, term, trunc, info = env.step(action)
+        done = np.array([term or trunc])
+        batched = {k: v[None] for k, v in obs.items()}
+        next_batched = {k: v[None] for k, v in nxt.items()}
+        written = buffer.add(
+            batched, action[None], np.array([reward]), next_batched, np.array([term]), done
+        )
+        infos = {k: np.array([info[k]]) for k in ("coverage_rate", "collided")}
+        agent.observe(batched, action[None], np.array([reward]), written, infos, done)
+        obs = nxt if not done[0] else env.reset()[0]
+    assert agent.writer is not None and agent.mspl is not None and agent.memory is not None
+    print(f"replay {len(buffer)} office steps, memory {min(agent.writer.bank.count, 128)} entries")
+
+    device = torch.device("cpu")
+    uniform = UniformSampler(np.random.default_rng(1))
+    sampler = agent.make_sampler(np.random.default_rng(1))
+    plain = uniform.sample(buffer, args.batch, device)
+    batch = sampler.sample(buffer, args.batch, device)
+    s = agent.sac
+
+    def mspl_target() -> None:
+        with torch.no_grad():
+            x = TargetInputs(
+                batch, s.target_encoder(batch.next_obs), s.actor, s.target_critic, s.value,
+                s.target_value, s.alpha, s.config.gamma, target_encoder=s.target_encoder,
+            )  # fmt: skip
+            agent.mspl(x)  # type: ignore[misc]
+
+    def memory_read() -> None:
+        with torch.no_grad():
+            agent.memory(torch.randn(args.batch, 256))  # type: ignore[misc]
+
+    timed: list[tuple[str, Callable[[], object]]] = [
+        ("SAC batch assembly (uniform)", lambda: uniform.sample(buffer, args.batch, device)),
+        ("SAC update", lambda: sac.update(plain)),
+        (
+            "LIRL batch assembly (P(i), gather, windows)",
+            lambda: sampler.sample(buffer, args.batch, device),
+        ),
+        ("LIRL MSPL target alone", mspl_target),
+        ("LIRL memory read alone", memory_read),
+        ("LIRL update (SAC + memory in s_t + MSPL target)", lambda: agent.update(batch)),
+    ]
+    rows = [(name, median_ms(fn, args.repeats)) for name, fn in timed]
+    for name, ms in rows:
+        print(f"{name:50s} {ms:8.2f} ms")
+
+
+if __name__ == "__main__":
+    main()
