@@ -3,7 +3,9 @@
 Encoder (:mod:`.encoder`), replay (:mod:`.replay`), the algorithms
 (:mod:`.sac`, :mod:`.ddpg`, :mod:`.ppo`), the loop (:mod:`.training`) and
 checkpoints (:mod:`.checkpoint`) each live once; LIRL's parts plug into SAC's
-update as a sampler (MAER), extra batch rows (LIM) and a target function (MSPL).
+update as a sampler (MAER: :mod:`.maer`, :mod:`.sum_tree`, :mod:`.memory`), extra
+batch rows and z_t (LIM, through :class:`.lirl.WorldModel`) and a target function
+(MSPL: :mod:`.mspl`, :mod:`.windows`); :mod:`.lirl` composes them (Algorithm 1).
 """
 
 from __future__ import annotations
