@@ -27,6 +27,7 @@ from .test_replay import obs_at
 from .test_training import tiny
 
 SMALL = SACConfig(batch_size=16, hidden=(16,))
+FAKE_ID = "lirl-test/FakeCoverage-v0"
 
 
 def filled_buffer(agent: LIRL | None = None, steps: int = 60) -> ReplayBuffer:
@@ -223,3 +224,17 @@ def test_a_lirl_run_resumes_exactly_memory_priorities_and_uncertainty_included(
     assert train(replace(config, total_steps=200), tmp_path, resume=True).state.step == 200
     action = load_policy_controller(tmp_path).act(FakeCoverageEnv().reset()[0], {})
     assert action.shape == (2,) and np.all(np.abs(action) <= 1)
+
+
+def test_lirl_train_runs_an_ablation_from_the_command_line(tmp_path: Path) -> None:
+    import json
+
+    out = tmp_path / "run"
+    argv = ["train", "--agent", "lirl", "--no-lim", "--fixed-n", "3", "--scenario", FAKE_ID]
+    argv += ["--steps", "40", "--learning-starts", "20", "--batch-size", "16", "--out", str(out)]
+    assert main([*argv, "--eval-episodes", "0", "--no-progress"]) == 0
+    saved = json.loads((out / "config.json").read_text())
+    assert saved["agent"] == "lirl"
+    assert {k: saved["lirl"][k] for k in ("maer", "lim", "mspl", "fixed_n")} == {
+        "maer": True, "lim": False, "mspl": True, "fixed_n": 3,
+    }  # fmt: skip
