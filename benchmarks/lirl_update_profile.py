@@ -4,7 +4,7 @@ Fills one replay with random-action office steps (the LIRL agent observes each,
 so priorities and memory are real), then times, as medians over ``--repeats``:
 
 * SAC: uniform batch assembly, and one update;
-* LIRL (MAER + MSPL, no LIM — the world model is another branch): batch
+* LIRL (MAER + MSPL, no LIM): batch
   assembly (P(i) draw, gather, K-step windows), the MSPL target alone
   (K + 1 target-encoder passes and bootstraps), the memory read alone, and one
   whole update.

@@ -2,23 +2,22 @@
 
 from __future__ import annotations
 
-import importlib.util
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
 import torch
 
-from lirl.agents.config import LirlConfig, RunConfig, SACConfig
+from lirl.agents.config import EncoderConfig, LirlConfig, RunConfig, SACConfig
 from lirl.agents.controller import load_policy_controller
-from lirl.agents.encoder import MapLidarEncoder, Observation
-from lirl.agents.lirl import LIRL, Policy, make_lirl
-from lirl.agents.replay import Batch, ReplayBuffer, UniformSampler
+from lirl.agents.encoder import MapLidarEncoder
+from lirl.agents.lim_config import LIMConfig
+from lirl.agents.lirl import LIRL
+from lirl.agents.replay import ReplayBuffer, UniformSampler
 from lirl.agents.sac import SAC
 from lirl.agents.training import build_run, train
-from lirl.agents.windows import Window
+from lirl.agents.world_model import WorldModel
 from lirl.cli import main
 from lirl.commands.train import lirl_config
 
@@ -66,46 +65,15 @@ def test_with_every_part_off_the_update_is_sacs() -> None:
         assert torch.equal(a, b)
 
 
-class FakeWorldModel:
-    """The :class:`~lirl.agents.lirl.WorldModel` interface at its smallest: z = mean lidar."""
-
-    latent_dim = 3
-
-    def __init__(self) -> None:
-        self.trained_on: list[int] = []
-
-    def latent(self, obs: Observation) -> torch.Tensor:
-        assert isinstance(obs, dict)
-        return obs["lidar"].float().mean(dim=1, keepdim=True).expand(-1, 3)
-
-    def uncertainty(self, obs: Observation) -> torch.Tensor:
-        assert isinstance(obs, dict)
-        return torch.ones(obs["lidar"].shape[0])
-
-    def train_step(self, sequences: Window) -> dict[str, float]:
-        self.trained_on.append(len(sequences))
-        return {"lim/elbo": 0.0}
-
-    def imagine(self, obs: Observation, policy: Policy, horizon: int) -> Batch:
-        assert isinstance(obs, dict)
-        start = {k: v.repeat_interleave(horizon, dim=0) for k, v in obs.items()}
-        n = start["lidar"].shape[0]
-        return Batch(
-            obs=start, action=policy(start), reward=torch.zeros(n), next_obs=start,
-            terminated=torch.zeros(n), env_index=np.full(n, -1), slot=np.full(n, -1),
-        )  # fmt: skip
-
-    def state_dict(self) -> dict[str, Any]:
-        return {"trained": torch.tensor(len(self.trained_on))}
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        self.trained_on = [0] * int(state["trained"])
+def small_lim() -> LIMConfig:
+    sizes = {"latent_dim": 3, "hidden_dim": 16, "conv_channels": 8, "feature_dim": 16}
+    return LIMConfig(**sizes, lidar_hidden=8, decoder_channels=4, start_pool=8, sequence_batch=4)
 
 
-def test_a_world_model_fills_its_share_of_the_batch_and_its_latent_enters_the_state() -> None:
-    model = FakeWorldModel()
+def test_the_world_model_fills_its_share_of_the_batch_and_its_latent_enters_the_state() -> None:
+    model = WorldModel(MAP_SPACE, 2, small_lim())
     agent = LIRL(MAP_SPACE, 2, LirlConfig(), SMALL, n_envs=1, capacity=100, world_model=model)
-    base = MapLidarEncoder((12, 16, 16), 8, replace_encoder())
+    base = MapLidarEncoder((12, 16, 16), 8, EncoderConfig())
     entry = 12 * 4 * 4 + 8 + 2 + 2
     assert agent.sac.encoder.feature_dim == base.feature_dim + entry + 3 + 1
     buffer = filled_buffer(agent)
@@ -115,14 +83,10 @@ def test_a_world_model_fills_its_share_of_the_batch_and_its_latent_enters_the_st
         imagined = round(0.3 * size)
         assert len(batch) == size and int((batch.env_index == -1).sum()) == imagined
         assert batch.window is not None and len(batch.window) == size - imagined
+        assert batch.sequences is not None and batch.sequences.length == 5
+    updates = model.updates
     metrics = agent.update(sampler.sample(buffer, 16, torch.device("cpu")))
-    assert model.trained_on == [16 - 5] and "lim/elbo" in metrics and "mspl/n_mean" in metrics
-
-
-def replace_encoder() -> Any:
-    from lirl.agents.config import EncoderConfig
-
-    return EncoderConfig()
+    assert model.updates == updates + 1 and "mspl/n_mean" in metrics
 
 
 @pytest.mark.parametrize(
@@ -190,18 +154,6 @@ def test_flags_build_the_ablation_configs() -> None:
         RunConfig(agent="mb-i")
 
 
-@pytest.mark.skipif(
-    importlib.util.find_spec("lirl.agents.world_model") is not None,
-    reason="the world model is in this checkout",
-)
-def test_lim_without_the_world_model_module_is_refused_clearly() -> None:
-    from lirl.world.env import CoverageEnv
-
-    env = CoverageEnv()
-    with pytest.raises(ValueError, match="train with --no-lim"):
-        make_lirl(RunConfig(agent="lirl"), env.observation_space, 2)
-
-
 def test_a_lirl_run_resumes_exactly_memory_priorities_and_uncertainty_included(
     tmp_path: Path,
 ) -> None:
@@ -238,3 +190,18 @@ def test_lirl_train_runs_an_ablation_from_the_command_line(tmp_path: Path) -> No
     assert {k: saved["lirl"][k] for k in ("maer", "lim", "mspl", "fixed_n")} == {
         "maer": True, "lim": False, "mspl": True, "fixed_n": 3,
     }  # fmt: skip
+
+
+def test_mb_i_trains_and_resumes_with_its_world_model_and_imagination(tmp_path: Path) -> None:
+    no_parts = LirlConfig(maer=False, mspl=False)
+    base = tiny("sac", total_steps=80, checkpoint_every=80)
+    config = replace(base, agent="mb-i", lim=small_lim(), lirl=no_parts)
+    first = train(config, tmp_path)
+    a = first.agent
+    assert a.world_model.updates > 0 and a.imagination.refreshed_at > 0
+    resumed = build_run(replace(config, total_steps=120), tmp_path, resume=True)
+    b = resumed.agent
+    assert b.world_model.updates == a.world_model.updates
+    assert b.imagination.refreshed_at == a.imagination.refreshed_at
+    assert b.env_steps == a.env_steps == 80
+    assert torch.equal(b.imagination.start_mean, a.imagination.start_mean)

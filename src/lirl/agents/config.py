@@ -13,10 +13,14 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any, Literal, TypeVar
+from typing import TYPE_CHECKING, Any, Literal, TypeVar
 
 # One set of validators for every config in lirl.
 from lirl.world.config import _positive, _require
+from lirl.world.curriculum import CurriculumConfig
+
+if TYPE_CHECKING:
+    from lirl.agents.lim_config import LIMConfig
 
 AgentName = Literal["sac", "ddpg", "ppo", "lirl", "mb-i"]
 AGENTS = ("sac", "ddpg", "ppo", "lirl", "mb-i")
@@ -85,6 +89,7 @@ class SACConfig:
     q_target: QTarget = "twin_q"
     log_std_bounds: tuple[float, float] = (-20.0, 2.0)
     grad_clip: float | None = None
+    critic_layer_norm: bool = False  # RLPD's LayerNorm critics, for prior data
 
     def __post_init__(self) -> None:
         _positive("sac.learning_rate", self.learning_rate)
@@ -170,8 +175,8 @@ class LirlConfig:
     """LIRL's three parts on the SAC core (paper §3.2–3.4, §4.2; issue 8).
 
     Each part switches off alone (the ablations of Table 3). Values the paper
-    gives are its own (α = 0.6, ε = 1e-5, β = 0.7, K = 5, β_U = 0.1,
-    γ_im = 0.3, T = 5); the others are ours, each named in ``docs/paper-notes.md``.
+    gives are its own (α = 0.6, ε = 1e-5, β = 0.7, K = 5, β_U = 0.1); the
+    others are ours, each named in ``docs/paper-notes.md``.
     """
 
     maer: bool = True  # §3.2: coverage-efficiency priorities + attention memory
@@ -194,9 +199,7 @@ class LirlConfig:
     uncertainty_rate: float = 0.1
     uncertainty_weight: float = 0.5
     fixed_n: int | None = None
-    # LIM, as far as the batch assembly needs it (the world model owns the rest).
-    imagination_ratio: float = 0.3
-    imagination_horizon: int = 5
+    # LIM's settings (T, τ_update, γ_im, β) are RunConfig.lim (lirl.agents.lim_config).
 
     def __post_init__(self) -> None:
         _require(
@@ -211,17 +214,12 @@ class LirlConfig:
         )
         for name in ("memory_size", "memory_embed", "memory_hidden", "memory_pool", "horizon"):
             _positive_int(f"lirl.{name}", getattr(self, name))
-        _positive_int("lirl.imagination_horizon", self.imagination_horizon)
         _positive("lirl.memory_write_ratio", self.memory_write_ratio)
         _unit("lirl.memory_mean_rate", self.memory_mean_rate)
         _unit("lirl.uncertainty_rate", self.uncertainty_rate)
         _require(
             self.uncertainty_weight >= 0,
             f"lirl.uncertainty_weight must be ≥ 0: {self.uncertainty_weight}",
-        )
-        _require(
-            0.0 <= self.imagination_ratio < 1.0,
-            f"lirl.imagination_ratio must lie in [0, 1), got {self.imagination_ratio!r}",
         )
         if self.fixed_n is not None:
             _require(self.mspl, "lirl.fixed_n fixes MSPL's n: it needs MSPL on")
@@ -230,6 +228,62 @@ class LirlConfig:
                 self.fixed_n <= self.horizon,
                 f"lirl.fixed_n ({self.fixed_n}) must be ≤ lirl.horizon ({self.horizon})",
             )
+
+
+@dataclass(frozen=True)
+class PriorDataConfig:
+    """Which planner to record, for how many episodes, and its share of each batch."""
+
+    planner: str = "ba-star"
+    episodes: int = 10
+    share: float = 0.5
+    capacity: int = 100_000
+    seed: int = 50_000  # episode seeds seed, seed+1, …: apart from the eval seeds (10,000+)
+
+    def __post_init__(self) -> None:
+        _planner("prior_data.planner", self.planner)
+        if not isinstance(self.episodes, int) or self.episodes < 1:
+            raise ValueError(
+                f"prior_data.episodes must be a positive integer, got {self.episodes!r}"
+            )
+        if not 0.0 < self.share < 1.0:
+            raise ValueError(f"prior_data.share must be in (0, 1), got {self.share!r}")
+        if not isinstance(self.capacity, int) or self.capacity < 2:
+            raise ValueError(f"prior_data.capacity must be an integer >= 2, got {self.capacity!r}")
+
+
+@dataclass(frozen=True)
+class DaggerConfig:
+    """DAgger warm start of the SAC actor with a planner as oracle (:mod:`lirl.agents.dagger`)."""
+
+    expert: str = "ba-star"
+    iterations: int = 8
+    episodes_per_iteration: int = 2
+    updates_per_iteration: int = 500
+    batch_size: int = 128
+    expert_decay: float = 0.5  # β_i = expert_decay^i: the chance the expert's action is executed
+    learning_rate: float = 3e-4
+    capacity: int = 200_000
+    max_episode_steps: int | None = None
+    seed: int = 60_000  # episode seeds: apart from eval (10,000+) and prior data (50,000+)
+
+    def __post_init__(self) -> None:
+        _planner("dagger.expert", self.expert)
+        _positive_int("dagger.iterations", self.iterations)
+        _positive_int("dagger.episodes_per_iteration", self.episodes_per_iteration)
+        _positive_int("dagger.updates_per_iteration", self.updates_per_iteration)
+        _positive_int("dagger.batch_size", self.batch_size)
+        _unit("dagger.expert_decay", self.expert_decay)
+        _positive("dagger.learning_rate", self.learning_rate)
+        _positive_int("dagger.capacity", self.capacity)
+        if self.max_episode_steps is not None:
+            _positive_int("dagger.max_episode_steps", self.max_episode_steps)
+
+
+def _planner(name: str, value: str) -> None:
+    from lirl.evaluation.controllers import PLANNERS
+
+    _require(value in PLANNERS, f"{name} must be one of {sorted(PLANNERS)}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -259,6 +313,10 @@ class RunConfig:
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
     lirl: LirlConfig = field(default_factory=LirlConfig)
+    lim: LIMConfig | None = None  # the world model of lirl / mb-i; None: LIMConfig()
+    curriculum: CurriculumConfig | None = None  # training worlds; evaluation stays on env_id
+    prior_data: PriorDataConfig | None = None  # planner episodes mixed into every batch
+    warm_start: DaggerConfig | None = None  # DAgger-trained actor before the SAC loop
 
     def __post_init__(self) -> None:
         _require(self.agent in AGENTS, f"agent must be one of {'|'.join(AGENTS)}: {self.agent}")
@@ -290,11 +348,19 @@ class RunConfig:
         _positive_int("torch_threads", self.torch_threads)
         if self.agent in LIRL_AGENTS:
             _require(
-                2 * max(self.lirl.horizon, self.lirl.imagination_horizon) * self.n_envs
-                <= self.buffer_capacity,
+                2 * self.lirl.horizon * self.n_envs <= self.buffer_capacity,
                 f"buffer_capacity ({self.buffer_capacity}) is too small for "
                 f"{self.lirl.horizon}-step windows on {self.n_envs} envs",
             )
+        _require(
+            self.prior_data is None or self.agent in ("sac", "ddpg"),
+            "prior data feeds an off-policy replay: use it with sac or ddpg, "
+            f"not {self.agent} (LIRL's priorities and windows live in its own replay)",
+        )
+        _require(
+            self.warm_start is None or self.agent == "sac",
+            f"the DAgger warm start trains a SAC actor: use it with sac, not {self.agent}",
+        )
 
 
 def config_to_dict(config: RunConfig) -> dict[str, Any]:
@@ -329,4 +395,14 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
     top = {k: v for k, v in data.items() if k not in parts}
     nested: dict[str, Any] = {k: _build(cls, dict(data.get(k, {}))) for k, cls in parts.items()}
     top["env_kwargs"] = dict(top.get("env_kwargs", {}))
+    if top.get("curriculum") is not None:
+        top["curriculum"] = CurriculumConfig.from_dict(top["curriculum"])
+    if top.get("prior_data") is not None:
+        top["prior_data"] = _build(PriorDataConfig, dict(top["prior_data"]))
+    if top.get("warm_start") is not None:
+        top["warm_start"] = _build(DaggerConfig, dict(top["warm_start"]))
+    if top.get("lim") is not None:
+        from lirl.agents.lim_config import LIMConfig  # it imports this module
+
+        top["lim"] = _build(LIMConfig, dict(top["lim"]))
     return _build(RunConfig, {**top, **nested})

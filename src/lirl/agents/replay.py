@@ -14,6 +14,13 @@ by index, a sampler (:class:`UniformSampler` here, MAER's
 optional :class:`~lirl.agents.windows.Window` of the steps that follow, so a
 prioritised replay can keep per-experience state and a return estimator
 (MSPL) can read the next K rewards and observations.
+
+The world model of LIM (§3.3) learns from *sequences*: :class:`SequenceSampler`
+draws contiguous windows of one env's slots. A window is usable exactly when
+every slot in it starts a stored transition: the slot after an episode's last
+transition holds its final observation and is not valid, and either the slot at
+an env's write head or the one before it is not valid, so no valid window
+crosses an episode end or runs from new data into old.
 """
 
 from __future__ import annotations
@@ -52,9 +59,30 @@ class Batch:
     weight: torch.Tensor | None = None
     discount: torch.Tensor | None = None  # γ^n per sample for n-step targets; None: γ
     window: Window | None = None  # the K steps after each of the first len(window) rows
+    sequences: SequenceBatch | None = None  # the world model's training windows (LIM)
 
     def __len__(self) -> int:
         return int(self.action.shape[0])
+
+
+@dataclass
+class SequenceBatch:
+    """``L`` consecutive transitions of one episode per row: o_0..o_L and a, r, done of 0..L−1.
+
+    Observations are (B, L + 1, ...), the rest (B, L, ...); only the last
+    transition of a row can be terminal, since windows end at episode ends.
+    """
+
+    obs: Observation
+    action: torch.Tensor
+    reward: torch.Tensor
+    terminated: torch.Tensor
+    env_index: np.ndarray
+    start: np.ndarray
+
+    @property
+    def length(self) -> int:
+        return int(self.action.shape[1])
 
 
 def _obs_spaces(space: gym.Space[Any]) -> dict[str, gym.spaces.Box]:
@@ -170,6 +198,40 @@ class ReplayBuffer:
             slot=slot,
         )
 
+    def window_starts(self, length: int) -> tuple[np.ndarray, np.ndarray]:
+        """(env, slot) of every window of ``length`` valid consecutive slots (ring order)."""
+        if length < 1:
+            raise ValueError(f"sequence length must be positive, got {length}")
+        envs: list[np.ndarray] = []
+        slots: list[np.ndarray] = []
+        for e in range(self.n_envs):
+            filled = int(self.filled[e])
+            valid = self.valid[e, :filled]
+            if filled == self.slots:  # wrapped: windows may run past the end of the array
+                valid = np.concatenate([valid, valid[: length - 1]])
+            runs = np.concatenate([[0], np.cumsum(valid, dtype=np.int64)])
+            ok = np.flatnonzero(runs[length:] - runs[:-length] == length)
+            envs.append(np.full(len(ok), e, dtype=np.int64))
+            slots.append(ok)
+        return np.concatenate(envs), np.concatenate(slots)
+
+    def gather_sequences(
+        self, env_index: np.ndarray, start: np.ndarray, length: int, device: torch.device
+    ) -> SequenceBatch:
+        """The ``length`` transitions from each (env, start): starts from :meth:`window_starts`."""
+        steps = (start[:, None] + np.arange(length + 1)) % self.slots  # (B, L + 1)
+        rows = env_index[:, None]
+        obs = {k: torch.from_numpy(v[rows, steps]).to(device) for k, v in self.obs.items()}
+        at = rows, steps[:, :length]
+        return SequenceBatch(
+            obs=obs if self.is_dict else obs[""],
+            action=torch.from_numpy(self.action[at]).to(device),
+            reward=torch.from_numpy(self.reward[at]).to(device),
+            terminated=torch.from_numpy(self.terminated[at].astype(np.float32)).to(device),
+            env_index=env_index,
+            start=start,
+        )
+
     # -- state for checkpoints ------------------------------------------------------------
     def state_arrays(self) -> dict[str, np.ndarray]:
         """The written part of the ring (slots ``[0, max filled)``) and the counters."""
@@ -251,3 +313,66 @@ class UniformSampler:
 
     def sample(self, buffer: ReplayBuffer, batch_size: int, device: torch.device) -> Batch:
         return buffer.gather(*self.indices(buffer, batch_size), device)
+
+
+class SequenceSampler:
+    """Uniform over all windows of ``length`` transitions within one episode (LIM, §3.3).
+
+    The windows are enumerated exactly on each call (a cumulative sum over the
+    ``valid`` flags; 5 ms for 10⁵ slots on the loaded 2-core VM, a few % of a
+    world-model step): no rejection loop that could spin on a buffer of short
+    episodes, and a buffer without a window is a clear error.
+    """
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+
+    def sample(
+        self, buffer: ReplayBuffer, batch_size: int, length: int, device: torch.device
+    ) -> SequenceBatch:
+        env, slot = buffer.window_starts(length)
+        if len(env) == 0:
+            raise ValueError(
+                f"the replay holds no window of {length} transitions within one episode yet"
+            )
+        pick = self.rng.integers(0, len(env), size=batch_size)
+        return buffer.gather_sequences(env[pick], slot[pick], length, device)
+
+
+def concat_batches(a: Batch, b: Batch) -> Batch:
+    """Rows of ``a`` then ``b`` (real and imagined, online and prior transitions).
+
+    A missing ``weight`` counts as 1; ``discount`` must be set on both or
+    neither, since only its producer knows γ. ``env_index`` / ``slot`` keep each
+    row's place in its own source.
+    """
+    if (a.discount is None) != (b.discount is None):
+        raise ValueError("set discount on both batches or on neither")
+    weight = None
+    if a.weight is not None or b.weight is not None:
+        weight = torch.cat(
+            [torch.ones_like(x.reward) if x.weight is None else x.weight for x in (a, b)]
+        )
+    discount = None
+    if a.discount is not None and b.discount is not None:
+        discount = torch.cat([a.discount, b.discount])
+    return Batch(
+        obs=_cat_obs(a.obs, b.obs),
+        action=torch.cat([a.action, b.action]),
+        reward=torch.cat([a.reward, b.reward]),
+        next_obs=_cat_obs(a.next_obs, b.next_obs),
+        terminated=torch.cat([a.terminated, b.terminated]),
+        env_index=np.concatenate([a.env_index, b.env_index]),
+        slot=np.concatenate([a.slot, b.slot]),
+        weight=weight,
+        discount=discount,
+        window=a.window,  # it covers a's first rows, which stay first
+        sequences=a.sequences,
+    )
+
+
+def _cat_obs(a: Observation, b: Observation) -> Observation:
+    if isinstance(a, dict) and isinstance(b, dict):
+        return {k: torch.cat([a[k], b[k]]) for k in a}
+    assert isinstance(a, torch.Tensor) and isinstance(b, torch.Tensor)
+    return torch.cat([a, b])

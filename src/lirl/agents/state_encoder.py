@@ -24,7 +24,7 @@ from lirl.agents.encoder import Observation
 from lirl.agents.memory import AttentionMemory
 
 if TYPE_CHECKING:
-    from lirl.agents.lirl import WorldModel
+    from lirl.agents.world_model import WorldModel
 
 T = TypeVar("T")
 
@@ -61,7 +61,7 @@ class AugmentedEncoder(nn.Module):
         if memory is not None:
             self.feature_dim += memory.entry_dim
         if world_model is not None:
-            self.feature_dim += int(world_model.latent_dim) + 1
+            self.feature_dim += int(world_model.config.latent_dim) + 1
 
     def forward(self, obs: Observation) -> torch.Tensor:
         features = self.base(obs)
@@ -71,7 +71,7 @@ class AugmentedEncoder(nn.Module):
         model = self.world_model.value
         if model is not None:
             with torch.no_grad():
-                parts += [model.latent(obs), model.uncertainty(obs)[:, None]]
+                parts += [model.posterior(obs).mean, model.uncertainty(obs)[:, None]]
         return torch.cat(parts, dim=1) if len(parts) > 1 else features
 
 

@@ -90,6 +90,39 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("--threads", type=int, default=1, help="torch threads")
     parser.add_argument("--map", type=Path, help="map PNG (uses lirl/MapFile-v0)")
     parser.add_argument("--meters-per-pixel", type=float, default=0.1)
+    parser.add_argument(
+        "--curriculum",
+        metavar="default|FILE",
+        help="train on a growing world distribution: 'default' (rooms, then the target's "
+        "random variants with the goal rising 0.90 -> 0.99) or a TOML/JSON curriculum file",
+    )
+    parser.add_argument(
+        "--curriculum-maps",
+        type=Path,
+        metavar="DIR",
+        help="with --curriculum default: add the train_*.png maps of DIR (rl-cpp) as a stage",
+    )
+    parser.add_argument(
+        "--prior-data",
+        metavar="PLANNER",
+        help="record this planner's episodes (spiral-stc, ba-star, frontier) and mix them "
+        "into every SAC/DDPG batch (RLPD); LayerNorm critics come with it",
+    )
+    parser.add_argument("--prior-episodes", type=int, default=10, help="planner episodes")
+    parser.add_argument(
+        "--prior-share", type=float, default=0.5, help="share of each batch from the planner"
+    )
+    parser.add_argument(
+        "--dagger",
+        metavar="PLANNER",
+        help="warm-start the SAC actor by DAgger with this planner as oracle before SAC",
+    )
+    parser.add_argument("--dagger-iterations", type=int, default=8)
+    parser.add_argument("--dagger-episodes", type=int, default=2, help="episodes per iteration")
+    parser.add_argument("--dagger-updates", type=int, default=500, help="updates per iteration")
+    parser.add_argument(
+        "--dagger-max-steps", type=int, help="cap on the steps of one DAgger episode"
+    )
     parser.add_argument("--no-progress", action="store_true")
     parser.set_defaults(func=run)
 
@@ -119,6 +152,26 @@ def build_config(args: argparse.Namespace) -> Any:
         progress=not args.no_progress,
         lirl=lirl_config(args.agent, args.no_maer, args.no_lim, args.no_mspl, args.fixed_n),
     )
+    if args.curriculum is not None:
+        config = replace(config, curriculum=load_curriculum(config, args))
+    elif args.curriculum_maps is not None:
+        raise ValueError("--curriculum-maps needs --curriculum default")
+    if args.prior_data is not None:
+        from lirl.agents.config import PriorDataConfig
+
+        prior = PriorDataConfig(args.prior_data, args.prior_episodes, args.prior_share)
+        config = replace(config, prior_data=prior, sac=replace(config.sac, critic_layer_norm=True))
+    if args.dagger is not None:
+        from lirl.agents.config import DaggerConfig
+
+        dagger = DaggerConfig(
+            expert=args.dagger,
+            iterations=args.dagger_iterations,
+            episodes_per_iteration=args.dagger_episodes,
+            updates_per_iteration=args.dagger_updates,
+            max_episode_steps=args.dagger_max_steps,
+        )
+        config = replace(config, warm_start=dagger)
     if args.learning_starts is not None:
         config = replace(config, learning_starts=args.learning_starts)
     if args.update_every is not None:
@@ -130,6 +183,27 @@ def build_config(args: argparse.Namespace) -> Any:
             ddpg=replace(config.ddpg, batch_size=args.batch_size),
         )
     return config
+
+
+def load_curriculum(config: Any, args: argparse.Namespace) -> Any:
+    """The default curriculum for the run's world, or one read from a TOML or JSON file."""
+    import json
+    import tomllib
+
+    from lirl.agents.factory import world_config
+    from lirl.world.curriculum import CurriculumConfig, default_curriculum
+
+    if args.curriculum == "default":
+        return default_curriculum(world_config(config), args.curriculum_maps)
+    path = Path(args.curriculum)
+    if not path.is_file():
+        raise ValueError(f"--curriculum: {str(path)!r} is neither 'default' nor a file")
+    text = path.read_text()
+    try:
+        data = tomllib.loads(text) if path.suffix == ".toml" else json.loads(text)
+    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f"--curriculum {str(path)!r}: {error}") from None
+    return CurriculumConfig.from_dict(data)
 
 
 def run(args: argparse.Namespace) -> int:
