@@ -4,10 +4,11 @@ Fills one replay with random-action office steps (the LIRL agent observes each,
 so priorities and memory are real), then times, as medians over ``--repeats``:
 
 * SAC: uniform batch assembly, and one update;
-* LIRL (MAER + MSPL, no LIM): batch
+* LIRL without LIM (MAER + MSPL): batch
   assembly (P(i) draw, gather, K-step windows), the MSPL target alone
   (K + 1 target-encoder passes and bootstraps), the memory read alone, and one
-  whole update.
+  whole update;
+* LIRL with LIM: batch assembly (with imagination), the world-model step, one update.
 
 Same encoder, batch size and thread count for both.
 
@@ -27,10 +28,12 @@ import torch
 
 import lirl  # noqa: F401
 from lirl.agents.config import LirlConfig, SACConfig
+from lirl.agents.lim_config import LIMConfig
 from lirl.agents.lirl import LIRL
 from lirl.agents.replay import ReplayBuffer, UniformSampler
 from lirl.agents.sac import SAC
 from lirl.agents.sac_targets import TargetInputs
+from lirl.agents.world_model import WorldModel
 
 
 def median_ms(fn: Callable[[], object], repeats: int) -> float:
@@ -55,7 +58,10 @@ def main() -> None:
 
     env = gym.make("lirl/Office-v0")
     sac_config = SACConfig(batch_size=args.batch)
-    agent = LIRL(env.observation_space, 2, LirlConfig(lim=False), sac_config, capacity=10_000)
+    space = env.observation_space
+    agent = LIRL(space, 2, LirlConfig(lim=False), sac_config, capacity=10_000)
+    model = WorldModel(space, 2, LIMConfig())
+    full = LIRL(space, 2, LirlConfig(), sac_config, capacity=10_000, world_model=model)
     sac = SAC(env.observation_space, 2, sac_config)
     buffer = ReplayBuffer(env.observation_space, 2, 10_000, 1)
     rng = np.random.default_rng(0)
@@ -70,7 +76,8 @@ def main() -> None:
             batched, action[None], np.array([reward]), next_batched, np.array([term]), done
         )
         infos = {k: np.array([info[k]]) for k in ("coverage_rate", "collided")}
-        agent.observe(batched, action[None], np.array([reward]), written, infos, done)
+        for a in (agent, full):
+            a.observe(batched, action[None], np.array([reward]), written, infos, done)
         obs = nxt if not done[0] else env.reset()[0]
     assert agent.writer is not None and agent.mspl is not None and agent.memory is not None
     print(f"replay {len(buffer)} office steps, memory {min(agent.writer.bank.count, 128)} entries")
@@ -78,6 +85,8 @@ def main() -> None:
     device = torch.device("cpu")
     uniform = UniformSampler(np.random.default_rng(1))
     sampler = agent.make_sampler(np.random.default_rng(1))
+    full_sampler = full.make_sampler(np.random.default_rng(1))
+    full_batch = full_sampler.sample(buffer, args.batch, device)
     plain = uniform.sample(buffer, args.batch, device)
     batch = sampler.sample(buffer, args.batch, device)
     s = agent.sac
@@ -104,6 +113,15 @@ def main() -> None:
         ("LIRL MSPL target alone", mspl_target),
         ("LIRL memory read alone", memory_read),
         ("LIRL update (SAC + memory in s_t + MSPL target)", lambda: agent.update(batch)),
+        (
+            "LIRL + LIM batch assembly (+ imagined rows, sequences)",
+            lambda: full_sampler.sample(buffer, args.batch, device),
+        ),
+        ("LIRL + LIM: world-model step alone", lambda: model.train_step(full_batch.sequences)),
+        (
+            "LIRL + LIM update (+ z_t, u_t in s_t, world-model step)",
+            lambda: full.update(full_batch),
+        ),
     ]
     rows = [(name, median_ms(fn, args.repeats)) for name, fn in timed]
     for name, ms in rows:
