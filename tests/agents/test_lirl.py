@@ -205,3 +205,13 @@ def test_mb_i_trains_and_resumes_with_its_world_model_and_imagination(tmp_path: 
     assert b.imagination.refreshed_at == a.imagination.refreshed_at
     assert b.env_steps == a.env_steps == 80
     assert torch.equal(b.imagination.start_mean, a.imagination.start_mean)
+
+
+def test_the_state_holds_the_posterior_mean_and_the_world_models_uncertainty() -> None:
+    model = WorldModel(MAP_SPACE, 2, small_lim())
+    agent = LIRL(MAP_SPACE, 2, LirlConfig(maer=False), SMALL, world_model=model, capacity=100)
+    obs = {k: torch.as_tensor(v) for k, v in obs_at(7, 3).items()}
+    with torch.no_grad():
+        state = agent.sac.encoder(obs)
+    assert torch.allclose(state[:, -4:-1], model.posterior(obs).mean)
+    assert torch.allclose(state[:, -1], model.uncertainty(obs))

@@ -71,7 +71,10 @@ class AugmentedEncoder(nn.Module):
         model = self.world_model.value
         if model is not None:
             with torch.no_grad():
-                parts += [model.posterior(obs).mean, model.uncertainty(obs)[:, None]]
+                # One encoder pass for both: u_t is WorldModel.uncertainty, the posterior's
+                # mean variance, taken from the same q_φ(z | o_t) as z_t.
+                posterior = model.posterior(obs)
+                parts += [posterior.mean, posterior.variance.mean(-1, keepdim=True)]
         return torch.cat(parts, dim=1) if len(parts) > 1 else features
 
 
