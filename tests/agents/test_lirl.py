@@ -215,3 +215,16 @@ def test_the_state_holds_the_posterior_mean_and_the_world_models_uncertainty() -
         state = agent.sac.encoder(obs)
     assert torch.allclose(state[:, -4:-1], model.posterior(obs).mean)
     assert torch.allclose(state[:, -1], model.uncertainty(obs))
+
+
+def test_a_resume_refuses_a_component_flag_that_would_change_the_saved_agent(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    argv = ["train", "--agent", "lirl", "--no-lim", "--scenario", FAKE_ID, "--steps", "40"]
+    argv += ["--learning-starts", "20", "--batch-size", "16", "--eval-episodes", "0"]
+    assert main([*argv, "--no-progress", "--out", str(out)]) == 0
+    capsys.readouterr()
+    assert main(["train", "--resume", str(out), "--no-mspl", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "--no-mspl" in err and err.count("\n") == 1
