@@ -14,14 +14,18 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Literal, TypeVar, get_args
+from typing import TYPE_CHECKING, Any, Literal, TypeVar, get_args
 
 # One set of validators for every config in lirl.
 from lirl.world.config import _positive, _require
 from lirl.world.curriculum import CurriculumConfig
 
-AgentName = Literal["sac", "ddpg", "ppo"]
+if TYPE_CHECKING:
+    from lirl.agents.lim_config import LIMConfig
+
+AgentName = Literal["sac", "ddpg", "ppo", "lirl", "mb-i"]
 AGENT_NAMES: tuple[str, ...] = get_args(AgentName)
+LIRL_AGENTS = ("lirl", "mb-i")  # the agents a LirlConfig applies to
 DeviceName = Literal["auto", "cpu", "cuda"]
 QTarget = Literal["twin_q", "value", "paper"]
 NoiseKind = Literal["gaussian", "ou"]
@@ -169,6 +173,66 @@ class PPOConfig:
 
 
 @dataclass(frozen=True)
+class LirlConfig:
+    """LIRL's three parts on the SAC core (paper §3.2–3.4, §4.2; issue 8).
+
+    Each part switches off alone (the ablations of Table 3). Values the paper
+    gives are its own (α = 0.6, ε = 1e-5, β = 0.7, K = 5, β_U = 0.1); the
+    others are ours, each named in ``docs/paper-notes.md``.
+    """
+
+    maer: bool = True  # §3.2: coverage-efficiency priorities + attention memory
+    lim: bool = True  # §3.3: the world model's imagined rows and z_t in the state
+    mspl: bool = True  # §3.4: adaptive n-step targets
+    # MAER priorities: p_i ∝ (ΔC_i/Δt_i + ε)^α, P(i) = β p_i + (1 − β)/N.
+    priority_exponent: float = 0.6
+    priority_epsilon: float = 1e-5
+    priority_mix: float = 0.7
+    importance_exponent: float = 0.0  # w ∝ (N·P(i))^−b; 0: no correction (the paper has none)
+    # MAER attention memory: K entries, m_t = Σ softmax(f(o_t)ᵀ g(M_i)) M_i.
+    memory_size: int = 128
+    memory_embed: int = 32
+    memory_hidden: int = 64
+    memory_pool: int = 4  # map thumbnail side stored per entry
+    memory_write_ratio: float = 1.5  # write when ΔC/Δt ≥ ratio × its running mean (or a collision)
+    memory_mean_rate: float = 0.01  # rate of that running mean
+    # MSPL: n ∈ 1..K, U ← (1 − β_U) U + β_U |δ^(1)|, n_t = argmin |δ^(n)| + λ U (n − 1).
+    horizon: int = 5
+    uncertainty_rate: float = 0.1
+    uncertainty_weight: float = 0.5
+    fixed_n: int | None = None
+    # LIM's settings (T, τ_update, γ_im, β) are RunConfig.lim (lirl.agents.lim_config).
+
+    def __post_init__(self) -> None:
+        _require(
+            self.priority_exponent >= 0,
+            f"lirl.priority_exponent must be ≥ 0: {self.priority_exponent}",
+        )
+        _positive("lirl.priority_epsilon", self.priority_epsilon)
+        _unit("lirl.priority_mix", self.priority_mix)
+        _require(
+            self.importance_exponent >= 0,
+            f"lirl.importance_exponent must be ≥ 0: {self.importance_exponent}",
+        )
+        for name in ("memory_size", "memory_embed", "memory_hidden", "memory_pool", "horizon"):
+            _positive_int(f"lirl.{name}", getattr(self, name))
+        _positive("lirl.memory_write_ratio", self.memory_write_ratio)
+        _unit("lirl.memory_mean_rate", self.memory_mean_rate)
+        _unit("lirl.uncertainty_rate", self.uncertainty_rate)
+        _require(
+            self.uncertainty_weight >= 0,
+            f"lirl.uncertainty_weight must be ≥ 0: {self.uncertainty_weight}",
+        )
+        if self.fixed_n is not None:
+            _require(self.mspl, "lirl.fixed_n fixes MSPL's n: it needs MSPL on")
+            _positive_int("lirl.fixed_n", self.fixed_n)
+            _require(
+                self.fixed_n <= self.horizon,
+                f"lirl.fixed_n ({self.fixed_n}) must be ≤ lirl.horizon ({self.horizon})",
+            )
+
+
+@dataclass(frozen=True)
 class PriorDataConfig:
     """Which planner to record, for how many episodes, and its share of each batch."""
 
@@ -254,6 +318,8 @@ class RunConfig:
     sac: SACConfig = field(default_factory=SACConfig)
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
+    lirl: LirlConfig = field(default_factory=LirlConfig)
+    lim: LIMConfig | None = None  # the world model of lirl / mb-i; None: LIMConfig()
     curriculum: CurriculumConfig | None = None  # training worlds; evaluation stays on env_id
     prior_data: PriorDataConfig | None = None  # planner episodes mixed into every batch
     warm_start: DaggerConfig | None = None  # DAgger-trained actor before the SAC loop
@@ -262,6 +328,12 @@ class RunConfig:
         _require(
             self.agent in AGENT_NAMES, f"agent must be one of {'|'.join(AGENT_NAMES)}: {self.agent}"
         )
+        if self.agent == "mb-i":
+            _require(
+                self.lirl.lim and not self.lirl.maer and not self.lirl.mspl,
+                "agent mb-i is SAC with the imagination module only: "
+                "lirl.lim must be on, lirl.maer and lirl.mspl off",
+            )
         _positive_int("total_steps", self.total_steps)
         _positive_int("n_envs", self.n_envs)
         _require(
@@ -286,6 +358,12 @@ class RunConfig:
         _positive_int("keep_checkpoints", self.keep_checkpoints)
         _positive_int("log_every", self.log_every)
         _positive_int("torch_threads", self.torch_threads)
+        if self.agent in LIRL_AGENTS:
+            _require(
+                2 * self.lirl.horizon * self.n_envs <= self.buffer_capacity,
+                f"buffer_capacity ({self.buffer_capacity}) is too small for "
+                f"{self.lirl.horizon}-step windows on {self.n_envs} envs",
+            )
         _require(
             self.device in ("auto", "cpu", "cuda"),
             f"device must be auto, cpu or cuda, got {self.device!r}",
@@ -293,8 +371,14 @@ class RunConfig:
         if self.max_seconds is not None:
             _positive("max_seconds", self.max_seconds)
         _require(
-            self.prior_data is None or self.agent != "ppo",
-            "prior data feeds an off-policy replay: use it with sac or ddpg, not ppo",
+            not (self.mirror and self.agent in LIRL_AGENTS),
+            f"--mirror flips sampled rows; {self.agent}'s windows and imagined rows would not "
+            "follow: use it with sac or ddpg",
+        )
+        _require(
+            self.prior_data is None or self.agent in ("sac", "ddpg"),
+            "prior data feeds an off-policy replay: use it with sac or ddpg, "
+            f"not {self.agent} (LIRL's priorities and windows live in its own replay)",
         )
         _require(
             self.warm_start is None or self.agent == "sac",
@@ -302,7 +386,14 @@ class RunConfig:
         )
 
 
-_AGENT_SECTIONS = ("sac", "ddpg", "ppo")
+# The config sections each agent reads; the others change nothing for its runs.
+_AGENT_SECTIONS = {
+    "sac": ("sac",),
+    "ddpg": ("ddpg",),
+    "ppo": ("ppo",),
+    "lirl": ("sac", "lirl", "lim"),
+    "mb-i": ("sac", "lirl", "lim"),
+}
 
 
 def config_value(config: RunConfig, path: str) -> Any:
@@ -334,7 +425,8 @@ def config_differences(saved: RunConfig, wanted: RunConfig) -> dict[str, tuple[A
     The sections of the agents a run does not use (``ddpg.*`` for a SAC run)
     are left out: they change nothing.
     """
-    unused = {name for name in _AGENT_SECTIONS if name != saved.agent}
+    every = {name for names in _AGENT_SECTIONS.values() for name in names}
+    unused = every - set(_AGENT_SECTIONS[saved.agent])
     flat_saved, flat_wanted = _flatten(config_to_dict(saved)), _flatten(config_to_dict(wanted))
     return {
         path: (flat_saved.get(path), flat_wanted.get(path))
@@ -380,6 +472,7 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
         "sac": SACConfig,
         "ddpg": DDPGConfig,
         "ppo": PPOConfig,
+        "lirl": LirlConfig,
     }
     top = {k: v for k, v in data.items() if k not in parts}
     nested: dict[str, Any] = {k: _build(cls, dict(data.get(k, {}))) for k, cls in parts.items()}
@@ -390,4 +483,8 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
         top["prior_data"] = _build(PriorDataConfig, dict(top["prior_data"]))
     if top.get("warm_start") is not None:
         top["warm_start"] = _build(DaggerConfig, dict(top["warm_start"]))
+    if top.get("lim") is not None:
+        from lirl.agents.lim_config import LIMConfig  # it imports this module
+
+        top["lim"] = _build(LIMConfig, dict(top["lim"]))
     return _build(RunConfig, {**top, **nested})

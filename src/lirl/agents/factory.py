@@ -9,7 +9,7 @@ import numpy as np
 import torch
 
 import lirl  # noqa: F401  (registers the lirl/* ids)
-from lirl.agents.config import RunConfig
+from lirl.agents.config import LIRL_AGENTS, RunConfig
 from lirl.agents.device import resolve_device
 from lirl.world.config import EnvConfig
 
@@ -88,9 +88,14 @@ def make_agent(
     action_space: gym.Space[Any],
     device: torch.device | None = None,
 ) -> Any:
-    """A fresh SAC, DDPG or PPO for these spaces, on ``device`` (default: ``config.device``)."""
+    """A fresh SAC, DDPG, PPO, LIRL or MB-I for these spaces, on ``device`` (default:
+    ``config.device``)."""
     dim = action_dim(action_space)
     where = device if device is not None else resolve_device(config.device)
+    if config.agent in LIRL_AGENTS:
+        from lirl.agents.lirl import make_lirl
+
+        return make_lirl(config, observation_space, dim, where)
     if config.agent == "sac":
         from lirl.agents.sac import SAC
 

@@ -1,9 +1,12 @@
-"""The training loop (paper Algorithm 1, without MAER/LIM/MSPL): act, step, store, update.
+"""The training loop (paper Algorithm 1): act, step, store, update.
 
-:func:`train` runs SAC or DDPG off-policy (:func:`_off_policy`) and PPO on-policy
+:func:`train` runs SAC, DDPG and LIRL off-policy (:func:`_off_policy`) and PPO on-policy
 (:func:`_on_policy`) on ``n_envs`` lock-stepped environments with one batched
 ``act`` per step (:func:`_collect`), networks on ``config.device``, until
-``total_steps`` or ``max_seconds``, with the
+``total_steps`` or ``max_seconds``. An agent may bring its own batch assembly
+(``make_sampler``; LIRL's MAER + imagination) and hear of each stored step
+(``observe``; LIRL's priorities and memory, Algorithm 1 lines 8–9); the loop is
+the same for all. The
 machinery living once around them: TensorBoard and a progress bar
 (:class:`~lirl.agents.run_log.RunLog`), periodic evaluation, atomic
 checkpoints that hold everything a resume needs (networks, optimisers,
@@ -411,11 +414,12 @@ class _Clock:
 
 
 def _off_policy(run: Run, log: RunLog, csv_out: EpisodeCsv) -> None:
-    """SAC / DDPG: act, step, store (o, a, r, o′), update every ``update_every`` steps."""
+    """SAC / DDPG / LIRL: act, step, store (o, a, r, o′), update every ``update_every`` steps."""
     cfg, agent, buffer, state = run.config, run.agent, run.buffer, run.state
     assert buffer is not None
     envs = make_vector_env(cfg)
-    sampler: Sampler = UniformSampler(state.rng)
+    make_sampler = getattr(agent, "make_sampler", None)
+    sampler: Sampler = make_sampler(state.rng) if make_sampler else UniformSampler(state.rng)
     if run.mirror is not None:
         sampler = MirrorSampler(sampler, run.mirror, state.rng)
     if run.prior is not None and cfg.prior_data is not None:
@@ -453,7 +457,12 @@ def _collect(
         action = run.agent.act(obs)
     next_obs, reward, terminated, truncated, infos = envs.step(scale_action(action, space))
     done = np.logical_or(terminated, truncated)
-    buffer.add(obs, action, reward, _true_next_obs(next_obs, infos, done), terminated, done)
+    written = buffer.add(
+        obs, action, reward, _true_next_obs(next_obs, infos, done), terminated, done
+    )
+    observe = getattr(run.agent, "observe", None)
+    if observe is not None:
+        observe(obs, action, reward, written, infos, done)
     if hasattr(run.agent, "reset_noise") and done.any():
         run.agent.reset_noise(done)
     state.step += cfg.n_envs

@@ -1,9 +1,13 @@
-"""``lirl train``: train SAC, DDPG or PPO on a scenario, or resume a killed run.
+"""``lirl train``: train SAC, DDPG, PPO, LIRL or MB-I on a scenario, or resume a killed run.
 
 Every flag defaults to None so the command knows what was typed: a new run
 fills the rest from :class:`~lirl.agents.config.RunConfig` (and
 :data:`NEW_RUN_DEFAULTS`), a resume from the saved run, and a typed flag that
 would change what a saved run learns is refused by name (docs/runs.md).
+
+LIRL's ablations (Table 3) are one flag each: ``--no-maer``, ``--no-lim``,
+``--no-mspl``, ``--fixed-n N``. A flag that would mean nothing for the agent
+asked for is refused (:func:`lirl_config`), not silently ignored.
 """
 
 from __future__ import annotations
@@ -41,9 +45,43 @@ ENV_FLAGS = "--scenario/--map/--preset/--config/--coverage/--set"
 NEW_RUN_DEFAULTS: dict[str, Any] = {"eval_episodes": 1}  # one episode keeps evaluation cheap
 
 
+def lirl_config(agent: str, no_maer: bool, no_lim: bool, no_mspl: bool, fixed_n: int | None) -> Any:
+    """The LirlConfig the component flags ask for; ValueError (one line) when they conflict."""
+    from dataclasses import replace
+
+    from lirl.agents.config import LIRL_AGENTS, LirlConfig
+
+    given = [
+        flag
+        for flag, on in (
+            ("--no-maer", no_maer),
+            ("--no-lim", no_lim),
+            ("--no-mspl", no_mspl),
+            ("--fixed-n", fixed_n is not None),
+        )
+        if on
+    ]
+    if agent not in LIRL_AGENTS:
+        if given:
+            raise ValueError(f"{', '.join(given)} switch LIRL's parts; --agent {agent} has none")
+        return LirlConfig()
+    if agent == "mb-i":
+        if given:
+            raise ValueError(
+                f"--agent mb-i is SAC with the imagination module only: {', '.join(given)} "
+                "would change what it is"
+            )
+        return LirlConfig(maer=False, lim=True, mspl=False)
+    if fixed_n is not None and no_mspl:
+        raise ValueError("--fixed-n N fixes MSPL's n; it cannot go with --no-mspl")
+    config = replace(LirlConfig(), maer=not no_maer, lim=not no_lim, mspl=not no_mspl)
+    return replace(config, fixed_n=fixed_n)
+
+
 def add_parser(subparsers: Any) -> None:
     parser = subparsers.add_parser(
-        "train", help="train an RL agent (sac, ddpg, ppo); checkpoints and TensorBoard in --out"
+        "train",
+        help="train an RL agent (sac, ddpg, ppo, lirl, mb-i); checkpoints and TensorBoard in --out",
     )
     add_run_arguments(parser)
     parser.add_argument("--steps", type=int, help="total env steps (default 100000)")
@@ -71,6 +109,11 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     from lirl.agents.config import AGENT_NAMES
 
     parser.add_argument("--agent", choices=AGENT_NAMES, help="default sac")
+    for flag, part in (("--no-maer", "uniform replay, no memory"),
+                       ("--no-lim", "no world model, no imagination"),
+                       ("--no-mspl", "one-step targets")):  # fmt: skip
+        parser.add_argument(flag, action="store_true", default=None, help=f"lirl: {part}")
+    parser.add_argument("--fixed-n", type=int, metavar="N", help="lirl: MSPL with n fixed to N")
     parser.add_argument(
         "--scenario",
         help="office (default), warehouse, outdoor, or any Gymnasium id (e.g. Pendulum-v1)",
@@ -190,6 +233,10 @@ def _flag_of(path: str) -> str:
         "env_kwargs": ENV_FLAGS,
         "vectorization": "--async-envs",
         "progress": "--no-progress",
+        "lirl.maer": "--no-maer",
+        "lirl.lim": "--no-lim",
+        "lirl.mspl": "--no-mspl",
+        "lirl.fixed_n": "--fixed-n",
     }
     return names.get(path, path)
 
@@ -230,6 +277,10 @@ def _lever_settings(args: argparse.Namespace, config: Any) -> dict[str, Any]:
         typed["warm_start"] = DaggerConfig(expert=args.dagger, **given)
     elif any(v is not None for v in dagger.values()):
         raise ValueError("the --dagger-* settings need --dagger PLANNER")
+    parts = (args.no_maer, args.no_lim, args.no_mspl, args.fixed_n)
+    if config.agent == "mb-i" or any(v is not None for v in parts):
+        flags = (bool(args.no_maer), bool(args.no_lim), bool(args.no_mspl))
+        typed["lirl"] = lirl_config(config.agent, *flags, args.fixed_n)
     return typed
 
 
