@@ -2,7 +2,9 @@
 
 One episode = reset with a seed, step until terminated/truncated (or the
 controller reports ``done``), record the trace, compute
-:func:`lirl.evaluation.metrics.episode_metrics`.  Episodes are independent,
+:func:`lirl.evaluation.metrics.episode_metrics`.  Each episode records why it
+ended (``END_REASONS``), so a stuck run never reads like one that ran out of
+time (issue 9, §2).  Episodes are independent,
 so a run may spread them over worker processes; each episode's result
 depends only on (agent, config, seed), so serial and parallel runs agree.
 """
@@ -22,6 +24,10 @@ import numpy as np
 from lirl.evaluation import metrics
 from lirl.evaluation.controllers import Controller, make_controller
 from lirl.world.config import EnvConfig
+
+# Why an episode ended: the coverage goal; the time cap; no new coverage for the stall
+# time; the controller had nothing left (``controller.done``); the caller's --max-steps.
+END_REASONS = ("goal", "time_limit", "stalled", "done", "max_steps")
 
 SUMMARY_KEYS = (
     "coverage",
@@ -104,7 +110,7 @@ def run_episode(
     frames = [env.render()] if video is not None else []
     think = 0.0
     steps = 0
-    end = "truncated"
+    end: str  # one of END_REASONS, set where the loop stops
     while True:
         t0 = time.perf_counter()
         action = controller.act(obs, info)
@@ -121,9 +127,11 @@ def run_episode(
             end = "goal"
             break
         if truncated:
+            out_of_time = info["sim_time"] >= config.episode.max_time - 1e-9
+            end = "time_limit" if out_of_time else "stalled"
             break
         if getattr(controller, "done", False):
-            end = "controller_done"
+            end = "done"
             break
         if max_steps is not None and steps >= max_steps:
             end = "max_steps"
@@ -190,6 +198,14 @@ def summarize(episodes: list[dict[str, Any]]) -> dict[str, dict[str, float | int
     return out
 
 
+def count_end_reasons(episodes: list[dict[str, Any]]) -> dict[str, int]:
+    """How many episodes ended for each of ``END_REASONS`` (zeros included)."""
+    counts = dict.fromkeys(END_REASONS, 0)
+    for e in episodes:
+        counts[e["end"]] += 1
+    return counts
+
+
 def evaluate(config: EvalConfig, progress: bool = True) -> dict[str, Any]:
     """All episodes of a run (in seed order) plus their summary and the config that made them."""
     if config.plot_dir:
@@ -225,4 +241,9 @@ def evaluate(config: EvalConfig, progress: bool = True) -> dict[str, Any]:
                     results[futures[fut]] = fut.result()
                     bar.advance(task)
     episodes = [results[job[2]] for job in jobs]
-    return {"config": config.to_dict(), "episodes": episodes, "summary": summarize(episodes)}
+    return {
+        "config": config.to_dict(),
+        "episodes": episodes,
+        "summary": summarize(episodes),
+        "end_reasons": count_end_reasons(episodes),
+    }

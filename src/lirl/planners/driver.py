@@ -7,6 +7,15 @@ frontier for frontier exploration).  :class:`GoalDriver` owns everything else
 line when it is clear, else A*), the path follower, and replanning when the
 lidar reveals an obstacle on the way — so each planner module holds only what
 makes it different.
+
+No goal is driven at forever (issue 9, §2): a goal is given up — the source
+marks it unreachable and offers the next — after ``max_goal_bumps``
+collisions on the way to it, or when the robot has not advanced along its
+route for ``max_no_progress_steps`` steps (turning in place, or shuttling
+between routes that each replan flips).  Each collision also blocks the spot
+in the known map (:meth:`lirl.planners.grid.KnownMap.mark_bump`), so the
+next route does not hit the unseen obstacle again.  A source with nothing
+reachable left sets ``done``, which ends the episode.
 """
 
 from __future__ import annotations
@@ -47,16 +56,29 @@ class DriverConfig:
     clearance_slack_m: float = 0.0
     max_goal_tries: int = 50
     max_steps_per_goal: int = 2000
-    # Steps without moving before a goal is given up.  A turn in place takes at most
-    # π / (ω_max·Δt) ≈ 5 steps; longer means a livelock (outdoor: thin obstacles that the
-    # lidar marks and clears by turns flip the route, so the robot turns back and forth).
-    max_still_steps: int = 12
+    # Steps without advancing along the route before a goal is given up.  A turn in place
+    # takes at most π / (ω_max·Δt) ≈ 5 steps; longer means a livelock (outdoor: thin
+    # obstacles that the lidar marks and clears by turns flip the route, so the robot turns
+    # back and forth; an unseen map edge: the robot backs off and drives in again).
+    max_no_progress_steps: int = 12
+    # Collisions on the way to one goal before it is given up.  Three: the first two may be
+    # tracking error against a known wall (the back-off and the bump memory clear them).
+    max_goal_bumps: int = 3
 
     def __post_init__(self) -> None:
         if self.clearance_slack_m < 0:
             raise ValueError("clearance_slack_m must be non-negative")
-        if min(self.max_goal_tries, self.max_steps_per_goal, self.max_still_steps) < 1:
-            raise ValueError("max_goal_tries, max_steps_per_goal, max_still_steps must be positive")
+        bounds = (
+            self.max_goal_tries,
+            self.max_steps_per_goal,
+            self.max_no_progress_steps,
+            self.max_goal_bumps,
+        )
+        if min(bounds) < 1:
+            raise ValueError(
+                "max_goal_tries, max_steps_per_goal, max_no_progress_steps and max_goal_bumps "
+                f"must be positive, got {bounds}"
+            )
 
 
 class GoalDriver:
@@ -69,12 +91,19 @@ class GoalDriver:
         self.follower: PathFollower | None = None
         self.goal: tuple[float, float] | None = None
         self.done = False
-        self._goal_steps = 0
         self._bumps = 0
         self._blocked_replans = 0
-        self._still = 0
-        self._last_xy = (math.nan, math.nan)
+        self._last_forward = 0.0
+        self._reset_goal_watch()
         self.replans = 0
+        self.given_up = 0  # goals abandoned after they were set (no route, bounds)
+
+    def _reset_goal_watch(self) -> None:
+        """Fresh progress bounds for a new goal (the first step sets the best route length)."""
+        self._goal_steps = 0
+        self._goal_bumps = 0
+        self._best_left = math.inf
+        self._no_progress = 0
 
     def reset(self, env: Any) -> None:
         world = env.world
@@ -96,9 +125,10 @@ class GoalDriver:
         self.source.reset(self.known, pose)
         self.goal = None
         self.done = False
-        self.replans = 0
-        self._bumps = self._blocked_replans = self._still = 0
-        self._last_xy = (math.nan, math.nan)
+        self.replans = self.given_up = 0
+        self._bumps = self._blocked_replans = 0
+        self._last_forward = 0.0
+        self._reset_goal_watch()
 
     def _pose(self) -> tuple[float, float, float]:
         assert self.known is not None
@@ -106,10 +136,21 @@ class GoalDriver:
         return float(p[0]), float(p[1]), float(p[2])
 
     def act(self, observation: Any, info: dict[str, Any]) -> np.ndarray:
+        action = self._act(info)
+        self._last_forward = float(action[0])
+        return action
+
+    def _act(self, info: dict[str, Any]) -> np.ndarray:
         assert self.known is not None and self.follower is not None
         pose = self._pose()
         changed = self.known.update(pose[0], pose[1])
-        self._bumps = self._bumps + 1 if info.get("collided", False) else 0
+        collided = bool(info.get("collided", False))
+        if collided and self._last_forward != 0.0:
+            self.known.mark_bump(pose, math.copysign(1.0, self._last_forward))
+            self._goal_bumps += 1
+        self._bumps = self._bumps + 1 if collided else 0
+        if self.goal is not None and self._goal_bumps >= self.config.max_goal_bumps:
+            self._give_up()
         if self._bumps >= 3:
             # Pinned against something the map does not show: back off, then replan.
             self._bumps = 0
@@ -122,32 +163,22 @@ class GoalDriver:
             return np.array([0.0, 1.0], dtype=np.float32)  # no room behind: turn in place
         if not self.follower.blocked:
             self._blocked_replans = 0
-        moved = math.hypot(pose[0] - self._last_xy[0], pose[1] - self._last_xy[1]) > 1e-3
-        self._still = 0 if moved or self.goal is None else self._still + 1
-        self._last_xy = (pose[0], pose[1])
         if self.goal is not None:
-            self._goal_steps += 1
+            self._watch_progress(pose)
             if (
                 self._goal_steps > self.config.max_steps_per_goal
-                or self._still > self.config.max_still_steps
+                or self._no_progress > self.config.max_no_progress_steps
             ):
-                self._still = 0
-                self.source.unreachable(self.goal)  # stuck: give it up
-                self._drop_goal()
+                self._give_up()
             elif self.source.goal_obsolete(self.goal):
                 self._drop_goal()
-            elif (
-                self.follower.blocked
-                or info.get("collided", False)
-                or (changed and not self._route_clear())
-            ):
+            elif self.follower.blocked or collided or (changed and not self._route_clear()):
                 self.replans += 1
                 # A route the follower keeps refusing without moving would stall the episode.
                 self._blocked_replans += int(self.follower.blocked)
                 if self._blocked_replans > 5 or not self._route_to(self.goal, pose):
                     self._blocked_replans = 0
-                    self.source.unreachable(self.goal)
-                    self._drop_goal()
+                    self._give_up()
         if self.goal is not None and self._nearly_there(pose):
             self._chain_next_goal()
         if self.follower.done:
@@ -162,6 +193,34 @@ class GoalDriver:
             if self.goal is not None:
                 action = self.follower.action(pose)
         return action
+
+    def _watch_progress(self, pose: tuple[float, float, float]) -> None:
+        """Count steps in which the robot did not shorten the route still ahead of it.
+
+        A replan or a chained goal resets the best length (to the new route's)
+        but not the count: driving the new route shortens it at once, while
+        shuttling between routes that never get driven does not.
+        """
+        self._goal_steps += 1
+        left = self._route_left(pose)
+        if left < self._best_left - 1e-3:
+            self._best_left = left
+            self._no_progress = 0
+        else:
+            self._no_progress += 1
+
+    def _route_left(self, pose: tuple[float, float, float]) -> float:
+        """Length (m) of the route from the pose through the vertices still ahead."""
+        assert self.follower is not None
+        ahead = np.vstack([[pose[0], pose[1]], self.follower.remaining()])
+        return float(np.sum(np.hypot(*np.diff(ahead, axis=0).T)))
+
+    def _give_up(self) -> None:
+        """No route, or no progress within the bounds: the source marks the goal unreachable."""
+        assert self.goal is not None
+        self.given_up += 1
+        self.source.unreachable(self.goal)
+        self._drop_goal()
 
     def _nearly_there(self, pose: tuple[float, float, float]) -> bool:
         """The goal is within one step's drive: time to line up the next one behind it."""
@@ -184,7 +243,7 @@ class GoalDriver:
             if path is not None:
                 self.follower.extend(path)
                 self.goal = nxt
-                self._goal_steps = 0
+                self._reset_goal_watch()
                 return
             self.source.unreachable(nxt)
 
@@ -203,7 +262,7 @@ class GoalDriver:
                 continue  # already there
             if self._route_to(goal, pose):
                 self.goal = goal
-                self._goal_steps = 0
+                self._reset_goal_watch()
                 return
             self.source.unreachable(goal)
 
@@ -213,6 +272,7 @@ class GoalDriver:
         if path is None:
             return False
         self.follower.set_path(np.vstack([[pose[0], pose[1]], path]))
+        self._best_left = self._route_left(pose)  # the new route's; the no-progress count goes on
         return True
 
     def _route_clear(self) -> bool:

@@ -314,6 +314,33 @@ class KnownMap:
         )
         return True
 
+    def mark_bump(self, pose: tuple[float, float, float], direction: float) -> None:
+        """Block where a collision shows an obstacle the lidar has not (issue 9, §2).
+
+        The world stopped the robot short of an infeasible centre within half a
+        cell along its motion (``direction`` +1 forward, −1 backward), so the
+        centres in a disc of the clearance's radius just beyond the pose are
+        blocked — only those ahead of the robot and never its own cell, so it
+        can still turn away and leave.  Without this memory a goal
+        behind an unseen obstacle (the map's undrawn edge, say) was driven into
+        again at every replan.
+        """
+        x, y, th = pose
+        ux, uy = direction * math.cos(th), direction * math.sin(th)
+        px, py = x + self.clearance * ux, y + self.clearance * uy
+        r0, c0 = self.cell_of(px, py)
+        reach = int(math.ceil(self.clearance / self.cell)) + 1
+        h, w = self.shape
+        rows = np.arange(max(0, r0 - reach), min(h, r0 + reach + 1))
+        cols = np.arange(max(0, c0 - reach), min(w, c0 + reach + 1))
+        if rows.size == 0 or cols.size == 0:
+            return
+        cy, cx = np.meshgrid((rows + 0.5) * self.cell, (cols + 0.5) * self.cell, indexing="ij")
+        mark = ((cx - x) * ux + (cy - y) * uy > 0) & (np.hypot(cx - px, cy - py) < self.clearance)
+        own_r, own_c = self.cell_of(x, y)
+        mark &= ~((rows[:, None] == own_r) & (cols[None, :] == own_c))
+        self.blocked[np.ix_(rows, cols)] |= mark.astype(np.uint8)
+
     # geometry ------------------------------------------------------------
     def cell_of(self, x: float, y: float) -> tuple[int, int]:
         return int(math.floor(y / self.cell)), int(math.floor(x / self.cell))
