@@ -1,4 +1,8 @@
-"""``lirl eval``: score a controller over seeded episodes with the paper's metrics (§4.2.1)."""
+"""``lirl eval``: score a controller over seeded episodes with the paper's metrics (§4.2.1).
+
+``--maps DIR_OR_GLOB`` runs the same episodes on every map of a corpus (issue 9, §4);
+the JSON then also holds each map's summary, and the CSV a ``map`` column.
+"""
 
 from __future__ import annotations
 
@@ -17,8 +21,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     where = parser.add_mutually_exclusive_group(required=True)
     where.add_argument("--scenario", choices=["office", "warehouse", "outdoor"])
     where.add_argument("--map", type=Path, help="PNG or .npy map file")
+    where.add_argument(
+        "--maps", help="a folder of PNG / .npy maps, or a glob (quote it): every map is run"
+    )
     parser.add_argument("--meters-per-pixel", type=float, default=None)
-    parser.add_argument("--episodes", type=int, default=5)
+    parser.add_argument("--episodes", type=int, default=5, help="episodes (per map with --maps)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--max-steps", type=int, default=None, help="cap on steps per episode")
@@ -33,13 +40,20 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from lirl.evaluation import report
+    from lirl.evaluation.corpus import evaluate_corpus, map_files
     from lirl.evaluation.harness import EvalConfig, evaluate
     from lirl.world.config import EnvConfig
 
-    if args.map is not None:
+    def map_env(path: Path) -> EnvConfig:
         if args.meters_per_pixel is None:
-            raise ValueError("--map needs --meters-per-pixel")
-        env = EnvConfig.from_map_file(args.map, args.meters_per_pixel)
+            raise ValueError("--map and --maps need --meters-per-pixel")
+        return EnvConfig.from_map_file(path, args.meters_per_pixel)
+
+    maps = map_files(args.maps) if args.maps is not None else []
+    if maps:
+        env = map_env(maps[0])  # each map's own config is built in evaluate_corpus
+    elif args.map is not None:
+        env = map_env(args.map)
     else:
         env = EnvConfig.for_scenario(args.scenario)
     config = EvalConfig(
@@ -51,7 +65,10 @@ def run(args: argparse.Namespace) -> int:
         max_steps=args.max_steps,
         plot_dir=str(args.plot) if args.plot else None,
     )
-    result = evaluate(config, progress=not args.quiet)
+    if maps:
+        result = evaluate_corpus(config, maps, map_env, progress=not args.quiet)
+    else:
+        result = evaluate(config, progress=not args.quiet)
     if args.json:
         report.write_json(result, args.json)
     if args.csv:
@@ -69,5 +86,6 @@ def run(args: argparse.Namespace) -> int:
             "planner_ms_per_step",
         )
     }
+    summary["end_reasons"] = result["end_reasons"]
     print(json.dumps(report._clean(summary), indent=2))
     return 0

@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import math
 import time
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
@@ -208,42 +209,58 @@ def count_end_reasons(episodes: list[dict[str, Any]]) -> dict[str, int]:
 
 def evaluate(config: EvalConfig, progress: bool = True) -> dict[str, Any]:
     """All episodes of a run (in seed order) plus their summary and the config that made them."""
-    if config.plot_dir:
-        Path(config.plot_dir).mkdir(parents=True, exist_ok=True)
-    env_dict = config.env.to_dict()
-    jobs = [
-        (
-            config.agent,
-            env_dict,
-            config.seed + k,
-            config.max_steps,
-            config.plot_dir,
-            config.curve_points,
-        )
-        for k in range(config.episodes)
-    ]
+    return evaluate_many([config], progress)[0]
+
+
+def evaluate_many(configs: Sequence[EvalConfig], progress: bool = True) -> list[dict[str, Any]]:
+    """Several runs (one per map of a corpus, say) in one pool of ``configs[0].workers``
+    processes, so workers never idle between runs; each result is what :func:`evaluate`
+    gives for its config."""
+    if not configs:
+        raise ValueError("evaluate_many needs at least one run")
+    jobs = []
+    for config in configs:
+        if config.plot_dir:
+            Path(config.plot_dir).mkdir(parents=True, exist_ok=True)
+        env_dict = config.env.to_dict()
+        jobs += [
+            (
+                config.agent,
+                env_dict,
+                config.seed + k,
+                config.max_steps,
+                config.plot_dir,
+                config.curve_points,
+            )
+            for k in range(config.episodes)
+        ]
     results: dict[int, dict[str, Any]] = {}
+    workers = configs[0].workers
     from rich.progress import Progress
 
     with Progress(disable=not progress, transient=True) as bar:
-        task = bar.add_task(f"{config.agent} episodes", total=len(jobs))
-        if config.workers == 1:
-            for job in jobs:
-                results[job[2]] = _episode_job(job)
+        task = bar.add_task(f"{configs[0].agent} episodes", total=len(jobs))
+        if workers == 1:
+            for index, job in enumerate(jobs):
+                results[index] = _episode_job(job)
                 bar.advance(task)
         else:
             ctx = get_context("spawn")
-            with ProcessPoolExecutor(max_workers=config.workers, mp_context=ctx) as pool:
-                futures = {pool.submit(_episode_job, job): job[2] for job in jobs}
-                from concurrent.futures import as_completed
-
+            with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+                futures = {pool.submit(_episode_job, job): index for index, job in enumerate(jobs)}
                 for fut in as_completed(futures):
                     results[futures[fut]] = fut.result()
                     bar.advance(task)
-    episodes = [results[job[2]] for job in jobs]
-    return {
-        "config": config.to_dict(),
-        "episodes": episodes,
-        "summary": summarize(episodes),
-        "end_reasons": count_end_reasons(episodes),
-    }
+    out, first = [], 0
+    for config in configs:
+        episodes = [results[first + k] for k in range(config.episodes)]
+        first += config.episodes
+        out.append(
+            {
+                "config": config.to_dict(),
+                "episodes": episodes,
+                "summary": summarize(episodes),
+                "end_reasons": count_end_reasons(episodes),
+            }
+        )
+    return out

@@ -57,7 +57,8 @@ def plot_coverage_curves(result: dict[str, Any], path: Path | str) -> Path:
     for e in result["episodes"]:
         t = [c[0] for c in e["curve"]]
         c = [100 * c[1] for c in e["curve"]]
-        ax.plot(t, c, label=f"seed {e['seed']}")
+        where = f"{Path(e['map']).stem} " if "map" in e else ""  # a corpus run
+        ax.plot(t, c, label=f"{where}seed {e['seed']}")
     ax.axhline(95, color="grey", ls="--", lw=0.8)
     ax.set_xlabel("simulated time (min)")
     ax.set_ylabel("coverage (%)")
