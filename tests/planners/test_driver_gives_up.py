@@ -15,7 +15,7 @@ import pytest
 
 from lirl.evaluation.harness import run_episode
 from lirl.planners.driver import DriverConfig, GoalDriver
-from lirl.planners.grid import KnownMap
+from lirl.planners.known_map import KnownMap
 from lirl.world.config import EnvConfig, LidarConfig
 
 GOAL = (4.5, 2.0)  # in the room beyond the wall

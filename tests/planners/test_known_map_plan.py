@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from grid_reference import random_rooms
 
-from lirl.planners.grid import KnownMap
+from lirl.planners.known_map import KnownMap
 
 
 @pytest.mark.parametrize("seed", range(4))

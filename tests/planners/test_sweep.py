@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from grid_reference import bfs_distance, flood_fill
 
-from lirl.planners.grid import disk_offsets
+from lirl.planners.known_map import disk_offsets
 from lirl.planners.sweep import Phases, nearest_paint_spot
 
 

@@ -13,7 +13,7 @@ marks it unreachable and offers the next — after ``max_goal_bumps``
 collisions on the way to it, or when the robot has not advanced along its
 route for ``max_no_progress_steps`` steps (turning in place, or shuttling
 between routes that each replan flips).  Each collision also blocks the spot
-in the known map (:meth:`lirl.planners.grid.KnownMap.mark_bump`), so the
+in the known map (:meth:`lirl.planners.known_map.KnownMap.mark_bump`), so the
 next route does not hit the unseen obstacle again.  A source with nothing
 reachable left sets ``done``, which ends the episode.
 """
@@ -27,7 +27,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from lirl.planners.follower import FollowerConfig, PathFollower
-from lirl.planners.grid import KnownMap
+from lirl.planners.known_map import KnownMap
 
 
 class GoalSource(Protocol):

@@ -17,7 +17,7 @@ import math
 import numba
 import numpy as np
 
-from lirl.planners.grid import KnownMap, bfs_expand
+from lirl.planners.known_map import KnownMap, bfs_expand
 
 
 @numba.njit(cache=True)

@@ -1,7 +1,7 @@
-"""Spiral-STC as a goal source: drives :class:`lirl.planners.spiral_stc.SpiralSTC` in the world.
+"""Spiral-STC as a goal source: runs :class:`lirl.planners.spiral_stc_grid.SpiralSTC`.
 
-Sub-cells are :class:`lirl.planners.cells.CellGrid` cells (side D from the
-swath, see :class:`lirl.planners.coverage_cells.CellPlannerConfig`), so 2D-cells
+Sub-cells are :class:`lirl.planners.cell_grid.CellGrid` cells (side D from the
+swath, see :class:`lirl.planners.cell_planning.CellPlannerConfig`), so 2D-cells
 are 2D × 2D.  A sub-cell is free when the lidar has shown a place in it where
 the robot fits; the sensor reveals neighbours as the robot moves, which is
 the on-line setting of Gabriely & Rimon (2002).  When the spiral closes, any
@@ -14,10 +14,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from lirl.planners.cells import CellGrid
-from lirl.planners.coverage_cells import CellPlannerConfig, nearest_leftover
-from lirl.planners.grid import KnownMap
-from lirl.planners.spiral_stc import SpiralSTC
+from lirl.planners.cell_grid import CellGrid
+from lirl.planners.cell_planning import CellPlannerConfig, nearest_leftover
+from lirl.planners.known_map import KnownMap
+from lirl.planners.spiral_stc_grid import SpiralSTC
 
 SKIP_COVERED = 0.98
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from lirl.planners.driver import GoalSource
 from lirl.planners.frontier import FrontierPlanner
-from lirl.planners.grid import KnownMap, bfs_expand, disk_offsets
+from lirl.planners.known_map import KnownMap, bfs_expand, disk_offsets
 
 
 @numba.njit(cache=True)

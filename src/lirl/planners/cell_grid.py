@@ -20,7 +20,7 @@ import math
 import numba
 import numpy as np
 
-from lirl.planners.grid import KnownMap
+from lirl.planners.known_map import KnownMap
 
 
 @numba.njit(cache=True)

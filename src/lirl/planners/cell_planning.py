@@ -1,6 +1,6 @@
-"""What grid coverage planners share: the cell grid and the search for leftover cells.
+"""What the cell planners share: the cell size and the search for leftover cells.
 
-Both Spiral-STC and BA* plan on :class:`lirl.planners.cells.CellGrid` cells of
+Both Spiral-STC and BA* plan on :class:`lirl.planners.cell_grid.CellGrid` cells of
 side D = swath × (1 − overlap) and, when their own pattern ends, look for the
 nearest free cell that is still mostly uncovered (cells the sensor revealed
 only after the pattern passed them, or ones cut off by partially known walls).
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lirl.planners.cells import CellGrid
+from lirl.planners.cell_grid import CellGrid
 
 DIRS4 = ((0, 1), (1, 0), (0, -1), (-1, 0))
 
