@@ -11,11 +11,15 @@ makes it different.
 No goal is driven at forever (issue 9, §2): a goal is given up — the source
 marks it unreachable and offers the next — after ``max_goal_bumps``
 collisions on the way to it, or when the robot has not advanced along its
-route for ``max_no_progress_steps`` steps (turning in place, or shuttling
-between routes that each replan flips).  Each collision also blocks the spot
-in the known map (:meth:`lirl.planners.known_map.KnownMap.mark_bump`), so the
-next route does not hit the unseen obstacle again.  A source with nothing
-reachable left sets ``done``, which ends the episode.
+route for ``max_no_progress_steps`` steps (turning in place, shuttling between
+routes that each replan flips, or the follower's detour back to a segment's
+start when a corner the route grazes stops it).  Each collision blocks the
+spot in the known map (:meth:`lirl.planners.known_map.KnownMap.mark_bump`),
+and so does a goal given up for no progress, at the farthest point reached
+along the route, facing the way on: without that, the next goal's route ran
+into the same spot (rl-cpp ``train_3_6``: BA* gave up 25 goals in a row there
+and stalled at 61 %).  A source with nothing reachable left sets ``done``,
+which ends the episode.
 """
 
 from __future__ import annotations
@@ -104,6 +108,7 @@ class GoalDriver:
         self._goal_bumps = 0
         self._best_left = math.inf
         self._no_progress = 0
+        self._farthest: tuple[float, float, float] | None = None  # pose facing the route on
 
     def reset(self, env: Any) -> None:
         world = env.world
@@ -169,6 +174,8 @@ class GoalDriver:
                 self._goal_steps > self.config.max_steps_per_goal
                 or self._no_progress > self.config.max_no_progress_steps
             ):
+                if self._farthest is not None:
+                    self.known.mark_bump(self._farthest, 1.0)  # where the route could not go on
                 self._give_up()
             elif self.source.goal_obsolete(self.goal):
                 self._drop_goal()
@@ -201,11 +208,16 @@ class GoalDriver:
         but not the count: driving the new route shortens it at once, while
         shuttling between routes that never get driven does not.
         """
+        assert self.follower is not None
         self._goal_steps += 1
         left = self._route_left(pose)
         if left < self._best_left - 1e-3:
             self._best_left = left
             self._no_progress = 0
+            ahead = self.follower.remaining()
+            dx, dy = (ahead[0, 0] - pose[0], ahead[0, 1] - pose[1]) if ahead.size else (0.0, 0.0)
+            on = math.atan2(dy, dx) if math.hypot(dx, dy) > 1e-6 else pose[2]
+            self._farthest = (pose[0], pose[1], on)
         else:
             self._no_progress += 1
 

@@ -110,9 +110,13 @@ class PaintSweep:
     def reset(self, known: KnownMap, pose: tuple[float, float, float]) -> None:
         self.known = known
         self.tried = np.zeros(known.shape, dtype=np.uint8)
-        radius = known.world.config.robot.tool_radius
-        # disk_offsets is strict (<): a hair more keeps the world's "≤ tool radius" cells.
-        self.disc = disk_offsets(radius + 1e-6, known.cell)
+        # Only cells the world can count: it calls a cell reachable within the tool radius
+        # less half a cell of a feasible centre (lirl.world.state.reachable_cells).  With the
+        # full radius the sweep chased a ring of cells no pose ever paints, along every wall,
+        # and stalled (rl-cpp train_3_2, Spiral-STC: 98.6 %, 300 s without new coverage).
+        # disk_offsets is strict (<): a hair more keeps the world's "≤" cells.
+        reach = known.world.config.robot.tool_radius - 0.5 * known.cell
+        self.disc = disk_offsets(reach + 1e-6, known.cell)
 
     def next_goal(self, pose: tuple[float, float, float]) -> tuple[float, float] | None:
         assert self.known is not None
