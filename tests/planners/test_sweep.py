@@ -109,3 +109,23 @@ def test_phases_run_each_source_until_it_is_empty() -> None:
     assert b.lost == [(2.0, 2.0)] and not a.lost
     assert phases.next_goal(pose) == (3.0, 3.0)
     assert phases.next_goal(pose) is None
+
+
+def test_the_sweep_counts_only_cells_the_world_can_count() -> None:
+    """Its disc is the world's reach (tool radius less half a cell, world.state.reachable_cells):
+    a cell beyond it is never painted, and chasing such cells along every wall stalled runs."""
+    from lirl.planners.known_map import KnownMap
+    from lirl.planners.sweep import PaintSweep
+    from lirl.world.config import EnvConfig
+    from lirl.world.env import CoverageEnv
+
+    env = CoverageEnv(EnvConfig.for_scenario("office", map_seed=0))
+    env.reset(seed=0)
+    world = env.world
+    known = KnownMap(world, world.config.robot.radius + world.collision_margin, 10.0)
+    sweep = PaintSweep()
+    sweep.reset(known, tuple(world.pose))
+    reach = world.config.robot.tool_radius - 0.5 * known.cell
+    distance = np.hypot(sweep.disc[:, 0], sweep.disc[:, 1]) * known.cell
+    assert distance.max() <= reach + 1e-9
+    assert distance.max() > reach - known.cell, "the disc lost cells the world does count"
