@@ -5,7 +5,7 @@ misses what only a pose pressed against the clearance limit can paint: the
 band along walls and around obstacles (in the office, the cells 0.2–0.6 m
 from a wall hold ~15 % of the reachable floor, and a third of them were
 left) and slivers between passes.  The world counts a cell reachable when it
-lies within the tool radius of any feasible cell, so the sweep looks, on the
+lies within the tool radius less half a cell of a feasible cell, so the sweep looks, on the
 fine map, for the nearest unblocked cell whose tool disc still holds an
 uncovered, seen-free cell, and drives there.  Cells the robot will paint at
 the query pose anyway are ignored, so chained goals step along a wall instead
