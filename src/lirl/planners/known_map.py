@@ -321,9 +321,10 @@ class KnownMap:
         cell along its motion (``direction`` +1 forward, −1 backward), so the
         centres in a disc of the clearance's radius just beyond the pose are
         blocked — only those ahead of the robot and never its own cell, so it
-        can still turn away and leave.  Without this memory a goal
-        behind an unseen obstacle (the map's undrawn edge, say) was driven into
-        again at every replan.
+        can still turn away and leave.  Without this memory a goal behind an
+        unseen obstacle (the map's undrawn edge, say) was driven into again at
+        every replan.  The driver also calls it where a route stopped making
+        progress, facing the way on.
         """
         x, y, th = pose
         ux, uy = direction * math.cos(th), direction * math.sin(th)
