@@ -1,10 +1,15 @@
-"""``lirl eval``: score a controller over seeded episodes with the paper's metrics (§4.2.1)."""
+"""``lirl eval``: score a controller over seeded episodes with the paper's metrics (§4.2.1).
+
+``--maps DIR_OR_GLOB`` runs the same episodes on every map of a corpus (issue 9, §4);
+the JSON then also holds each map's summary, and the CSV a ``map`` column.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 from pathlib import Path
+from typing import cast
 
 from lirl.commands.world_options import add_world_options, world_config
 
@@ -19,11 +24,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     where = parser.add_mutually_exclusive_group(required=True)
     where.add_argument("--scenario", choices=["office", "warehouse", "outdoor"])
     where.add_argument("--map", type=Path, help="PNG or .npy map file")
+    where.add_argument(
+        "--maps", help="a folder of PNG / .npy maps, or a glob (quote it): every map is run"
+    )
     parser.add_argument(
-        "--meters-per-pixel", type=float, default=None, help="resolution of the --map file"
+        "--meters-per-pixel", type=float, default=None, help="resolution of the --map(s) files"
     )
     add_world_options(parser)
-    parser.add_argument("--episodes", type=int, default=5)
+    parser.add_argument("--episodes", type=int, default=5, help="episodes (per map with --maps)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--max-steps", type=int, default=None, help="cap on steps per episode")
@@ -38,18 +46,31 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from lirl.evaluation import report
+    from lirl.evaluation.corpus import evaluate_corpus, map_files
     from lirl.evaluation.harness import EvalConfig, evaluate
+    from lirl.world.config import EnvConfig
 
+    def map_env(path: Path) -> EnvConfig:
+        """The world of one corpus map, with the same options as --map."""
+        return cast(
+            EnvConfig, world_config(argparse.Namespace(**{**vars(args), "map": path}), None)
+        )
+
+    maps = map_files(args.maps) if args.maps is not None else []
+    env = map_env(maps[0]) if maps else world_config(args, args.scenario)
     config = EvalConfig(
         agent=args.agent,
-        env=world_config(args, args.scenario),
+        env=env,
         episodes=args.episodes,
         seed=args.seed,
         workers=args.workers,
         max_steps=args.max_steps,
         plot_dir=str(args.plot) if args.plot else None,
     )
-    result = evaluate(config, progress=not args.quiet)
+    if maps:
+        result = evaluate_corpus(config, maps, map_env, progress=not args.quiet)
+    else:
+        result = evaluate(config, progress=not args.quiet)
     if args.json:
         report.write_json(result, args.json)
     if args.csv:
@@ -67,5 +88,6 @@ def run(args: argparse.Namespace) -> int:
             "planner_ms_per_step",
         )
     }
+    summary["end_reasons"] = result["end_reasons"]
     print(json.dumps(report._clean(summary), indent=2))
     return 0

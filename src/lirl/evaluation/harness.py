@@ -2,7 +2,9 @@
 
 One episode = reset with a seed, step until terminated/truncated (or the
 controller reports ``done``), record the trace, compute
-:func:`lirl.evaluation.metrics.episode_metrics`.  Episodes are independent,
+:func:`lirl.evaluation.metrics.episode_metrics`.  Each episode records why it
+ended (``END_REASONS``), so a stuck run never reads like one that ran out of
+time (issue 9, §2).  Episodes are independent,
 so a run may spread them over worker processes; each episode's result
 depends only on (agent, config, seed), so serial and parallel runs agree.
 """
@@ -11,7 +13,8 @@ from __future__ import annotations
 
 import math
 import time
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
@@ -22,6 +25,10 @@ import numpy as np
 from lirl.evaluation import metrics
 from lirl.evaluation.controllers import Controller, make_controller
 from lirl.world.config import EnvConfig
+
+# Why an episode ended: the coverage goal; the time cap; no new coverage for the stall
+# time; the controller had nothing left (``controller.done``); the caller's --max-steps.
+END_REASONS = ("goal", "time_limit", "stalled", "done", "max_steps")
 
 SUMMARY_KEYS = (
     "coverage",
@@ -106,7 +113,7 @@ def run_episode(
     frames = [env.render()] if video is not None else []
     think = 0.0
     steps = 0
-    end = "truncated"
+    end: str  # one of END_REASONS, set where the loop stops
     while True:
         t0 = time.perf_counter()
         action = controller.act(obs, info)
@@ -123,9 +130,12 @@ def run_episode(
             end = "goal"
             break
         if truncated:
+            cap = env.config.episode.max_time  # the env's, resolved for its map
+            out_of_time = cap is not None and info["sim_time"] >= cap - 1e-9
+            end = "time_limit" if out_of_time else "stalled"
             break
         if getattr(controller, "done", False):
-            end = "controller_done"
+            end = "done"
             break
         if max_steps is not None and steps >= max_steps:
             end = "max_steps"
@@ -192,39 +202,68 @@ def summarize(episodes: list[dict[str, Any]]) -> dict[str, dict[str, float | int
     return out
 
 
+def count_end_reasons(episodes: list[dict[str, Any]]) -> dict[str, int]:
+    """How many episodes ended for each of ``END_REASONS`` (zeros included)."""
+    counts = dict.fromkeys(END_REASONS, 0)
+    for e in episodes:
+        counts[e["end"]] += 1
+    return counts
+
+
 def evaluate(config: EvalConfig, progress: bool = True) -> dict[str, Any]:
     """All episodes of a run (in seed order) plus their summary and the config that made them."""
-    if config.plot_dir:
-        Path(config.plot_dir).mkdir(parents=True, exist_ok=True)
-    env_dict = config.env.to_dict()
-    jobs = [
-        (
-            config.agent,
-            env_dict,
-            config.seed + k,
-            config.max_steps,
-            config.plot_dir,
-            config.curve_points,
-        )
-        for k in range(config.episodes)
-    ]
+    return evaluate_many([config], progress)[0]
+
+
+def evaluate_many(configs: Sequence[EvalConfig], progress: bool = True) -> list[dict[str, Any]]:
+    """Several runs (one per map of a corpus, say) in one pool of ``configs[0].workers``
+    processes, so workers never idle between runs; each result is what :func:`evaluate`
+    gives for its config."""
+    if not configs:
+        raise ValueError("evaluate_many needs at least one run")
+    jobs = []
+    for config in configs:
+        if config.plot_dir:
+            Path(config.plot_dir).mkdir(parents=True, exist_ok=True)
+        env_dict = config.env.to_dict()
+        jobs += [
+            (
+                config.agent,
+                env_dict,
+                config.seed + k,
+                config.max_steps,
+                config.plot_dir,
+                config.curve_points,
+            )
+            for k in range(config.episodes)
+        ]
     results: dict[int, dict[str, Any]] = {}
+    workers = configs[0].workers
     from rich.progress import Progress
 
     with Progress(disable=not progress, transient=True) as bar:
-        task = bar.add_task(f"{config.agent} episodes", total=len(jobs))
-        if config.workers == 1:
-            for job in jobs:
-                results[job[2]] = _episode_job(job)
+        task = bar.add_task(f"{configs[0].agent} episodes", total=len(jobs))
+        if workers == 1:
+            for index, job in enumerate(jobs):
+                results[index] = _episode_job(job)
                 bar.advance(task)
         else:
             ctx = get_context("spawn")
-            with ProcessPoolExecutor(max_workers=config.workers, mp_context=ctx) as pool:
-                futures = {pool.submit(_episode_job, job): job[2] for job in jobs}
-                from concurrent.futures import as_completed
-
+            with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+                futures = {pool.submit(_episode_job, job): index for index, job in enumerate(jobs)}
                 for fut in as_completed(futures):
                     results[futures[fut]] = fut.result()
                     bar.advance(task)
-    episodes = [results[job[2]] for job in jobs]
-    return {"config": config.to_dict(), "episodes": episodes, "summary": summarize(episodes)}
+    out, first = [], 0
+    for config in configs:
+        episodes = [results[first + k] for k in range(config.episodes)]
+        first += config.episodes
+        out.append(
+            {
+                "config": config.to_dict(),
+                "episodes": episodes,
+                "summary": summarize(episodes),
+                "end_reasons": count_end_reasons(episodes),
+            }
+        )
+    return out

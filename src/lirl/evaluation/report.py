@@ -48,8 +48,13 @@ def write_csv(result: dict[str, Any], path: Path | str) -> Path:
 
 def plot_coverage_curves(result: dict[str, Any], path: Path | str) -> Path:
     """Coverage (%) against simulated minutes, one line per episode."""
-    episodes = {f"seed {e['seed']}": e for e in result["episodes"]}
+    episodes = {_label(e): e for e in result["episodes"]}
     return plot_episode_curves(episodes, str(result["config"]["agent"]), path)
+
+
+def _label(episode: dict[str, Any]) -> str:
+    where = f"{Path(episode['map']).stem} " if "map" in episode else ""  # a corpus run
+    return f"{where}seed {episode['seed']}"
 
 
 def plot_episode_curves(episodes: dict[str, dict[str, Any]], title: str, path: Path | str) -> Path:

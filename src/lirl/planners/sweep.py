@@ -5,7 +5,7 @@ misses what only a pose pressed against the clearance limit can paint: the
 band along walls and around obstacles (in the office, the cells 0.2–0.6 m
 from a wall hold ~15 % of the reachable floor, and a third of them were
 left) and slivers between passes.  The world counts a cell reachable when it
-lies within the tool radius of any feasible cell, so the sweep looks, on the
+lies within the tool radius less half a cell of a feasible cell, so the sweep looks, on the
 fine map, for the nearest unblocked cell whose tool disc still holds an
 uncovered, seen-free cell, and drives there.  Cells the robot will paint at
 the query pose anyway are ignored, so chained goals step along a wall instead
@@ -23,7 +23,7 @@ import numpy as np
 
 from lirl.planners.driver import GoalSource
 from lirl.planners.frontier import FrontierPlanner
-from lirl.planners.grid import KnownMap, bfs_expand, disk_offsets
+from lirl.planners.known_map import KnownMap, bfs_expand, disk_offsets
 
 
 @numba.njit(cache=True)
@@ -110,9 +110,13 @@ class PaintSweep:
     def reset(self, known: KnownMap, pose: tuple[float, float, float]) -> None:
         self.known = known
         self.tried = np.zeros(known.shape, dtype=np.uint8)
-        radius = known.world.config.robot.tool_radius
-        # disk_offsets is strict (<): a hair more keeps the world's "≤ tool radius" cells.
-        self.disc = disk_offsets(radius + 1e-6, known.cell)
+        # Only cells the world can count: it calls a cell reachable within the tool radius
+        # less half a cell of a feasible centre (lirl.world.state.reachable_cells).  With the
+        # full radius the sweep chased a ring of cells no pose ever paints, along every wall,
+        # and stalled (rl-cpp train_3_2, Spiral-STC: 98.6 %, 300 s without new coverage).
+        # disk_offsets is strict (<): a hair more keeps the world's "≤" cells.
+        reach = known.world.config.robot.tool_radius - 0.5 * known.cell
+        self.disc = disk_offsets(reach + 1e-6, known.cell)
 
     def next_goal(self, pose: tuple[float, float, float]) -> tuple[float, float] | None:
         assert self.known is not None
