@@ -130,8 +130,7 @@ def run_episode(
             end = "goal"
             break
         if truncated:
-            cap = env.config.episode.max_time  # the env's, resolved for its map
-            out_of_time = cap is not None and info["sim_time"] >= cap - 1e-9
+            out_of_time = info["sim_time"] >= env.episode_time_cap - 1e-9
             end = "time_limit" if out_of_time else "stalled"
             break
         if getattr(controller, "done", False):

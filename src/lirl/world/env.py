@@ -156,6 +156,11 @@ class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
 
     # --- helpers -------------------------------------------------------------------
     @property
+    def episode_time_cap(self) -> float:
+        """Simulated seconds the running episode may last (resolved for its map)."""
+        return self._max_time
+
+    @property
     def world(self) -> World:
         if self._world is None:
             raise RuntimeError("call reset() before using the environment")
