@@ -18,13 +18,12 @@ Same encoder, batch size and thread count for both.
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
 import torch
+from timing import median_seconds
 
 import lirl  # noqa: F401
 from lirl.agents.config import LirlConfig, SACConfig
@@ -34,16 +33,6 @@ from lirl.agents.replay import ReplayBuffer, UniformSampler
 from lirl.agents.sac import SAC
 from lirl.agents.sac_targets import TargetInputs
 from lirl.agents.world_model import WorldModel
-
-
-def median_ms(fn: Callable[[], object], repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times) * 1e3
 
 
 def main() -> None:
@@ -123,7 +112,7 @@ def main() -> None:
             lambda: full.update(full_batch),
         ),
     ]
-    rows = [(name, median_ms(fn, args.repeats)) for name, fn in timed]
+    rows = [(name, 1e3 * median_seconds(fn, args.repeats)) for name, fn in timed]
     for name, ms in rows:
         print(f"{name:50s} {ms:8.2f} ms")
 

@@ -13,28 +13,15 @@ Printed, each the median over ``--repeats`` timed calls after a warm-up:
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
-from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
+from timing import median_seconds
 
 from lirl.agents.config import LirlConfig
 from lirl.agents.maer import PrioritizedReplay
 from lirl.agents.replay import ReplayBuffer
 from lirl.agents.sum_tree import find
-
-
-def median_us(fn: Callable[[], object], repeats: int) -> float:
-    for _ in range(20):
-        fn()
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times) * 1e6
 
 
 def main() -> None:
@@ -70,9 +57,13 @@ def main() -> None:
         replay.record(written, efficiency)
 
     print(f"replay: {len(buffer):,} transitions in {n} envs; batch {args.batch}")
-    print(f"sum-tree descent of {args.batch}:      {median_us(descent, args.repeats):8.1f} µs")
-    print(f"mixed P(i) draw of {args.batch}:       {median_us(mixed, args.repeats):8.1f} µs")
-    print(f"record one step ({n} envs):     {median_us(record, args.repeats):8.1f} µs")
+    timed = {
+        f"sum-tree descent of {args.batch}:": descent,
+        f"mixed P(i) draw of {args.batch}:": mixed,
+        f"record one step ({n} envs):": record,
+    }
+    for label, fn in timed.items():
+        print(f"{label:<32} {1e6 * median_seconds(fn, args.repeats, warmup=20):8.1f} µs")
 
 
 if __name__ == "__main__":

@@ -20,7 +20,6 @@ obstacle / frontier as RGB) to docs/figures/world_model_imagination.png.
 from __future__ import annotations
 
 import argparse
-import statistics
 import time
 from pathlib import Path
 from typing import Any
@@ -28,6 +27,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import torch
+from timing import median_seconds
 
 import lirl  # noqa: F401
 from lirl.agents.imagination import Imagination, imagined_count, sac_policy
@@ -64,15 +64,6 @@ def errors(model: WorldModel, seq: SequenceBatch, mean: dict[str, torch.Tensor])
     return out
 
 
-def median_ms(fn: Any, reps: int) -> float:
-    times = []
-    for _ in range(reps):
-        t = time.perf_counter()
-        fn()
-        times.append((time.perf_counter() - t) * 1e3)
-    return statistics.median(times)
-
-
 def cost(model: WorldModel, sampler: SequenceSampler, train: Any, space: gym.Space[Any]) -> None:
     from torch.utils.flop_counter import FlopCounterMode
 
@@ -101,7 +92,7 @@ def cost(model: WorldModel, sampler: SequenceSampler, train: Any, space: gym.Spa
         fn()
         with FlopCounterMode(display=False) as counter:
             fn()
-        ms = median_ms(fn, 30)
+        ms = 1e3 * median_seconds(fn, 30, warmup=0)
         gflop = counter.get_total_flops() / 1e9
         print(
             f"{name}: {gflop:.3f} GFLOP, {ms:.1f} ms median of 30 ({gflop / ms * 1e3:.0f} GFLOP/s)"
