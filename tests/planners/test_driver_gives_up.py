@@ -88,3 +88,25 @@ def test_a_bump_blocks_the_spot_in_front_but_never_the_robots_own_cell(
     assert known.free(*known.cell_of(*pose[:2])), "the robot's own cell got blocked"
     assert known.free(*known.cell_of(2.2, 2.0)), "a bump blocked the way back"
     assert not known.segment_clear(pose[:2], GOAL)
+
+
+def test_a_route_sealed_only_by_collision_marks_is_planned_without_them(
+    walled_config: EnvConfig,
+) -> None:
+    """Bump marks ahead and behind (a narrow passage) must not leave the robot with no
+    route anywhere: the known map forgets them, and keeps what the lidar saw."""
+    from lirl.world.env import CoverageEnv
+
+    env = CoverageEnv(walled_config)
+    env.reset(seed=0)
+    world = env.world
+    known = KnownMap(world, clearance_m=0.2, sense_range_m=0.05)
+    lidar_only = known.blocked.copy()
+    x, y = 1.5, 2.0
+    for heading in np.linspace(0.0, 2 * np.pi, 16, endpoint=False):
+        known.mark_bump((x, y, float(heading)), 1.0)  # sealed in on every side
+    assert known.plan((x, y), (2.5, 2.0)) is None
+    assert known.forget_bumps()
+    np.testing.assert_array_equal(known.blocked, lidar_only)
+    assert known.plan((x, y), (2.5, 2.0)) is not None
+    assert not known.forget_bumps()  # nothing left to forget

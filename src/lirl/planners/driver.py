@@ -281,6 +281,8 @@ class GoalDriver:
     def _route_to(self, goal: tuple[float, float], pose: tuple[float, float, float]) -> bool:
         assert self.known is not None and self.follower is not None
         path = self.known.plan((pose[0], pose[1]), goal)
+        if path is None and self.known.forget_bumps():
+            path = self.known.plan((pose[0], pose[1]), goal)
         if path is None:
             return False
         self.follower.set_path(np.vstack([[pose[0], pose[1]], path]))

@@ -278,6 +278,7 @@ class KnownMap:
         shape = world.known_obstacle.shape
         self.seen = np.zeros(shape, dtype=np.uint8)
         self.blocked = np.zeros(shape, dtype=np.uint8)
+        self.bumped = False  # whether blocked holds collision marks (mark_bump)
         n = shape[0] * shape[1]
         self._g = np.zeros(n, dtype=np.float64)
         self._came = np.zeros(n, dtype=np.int64)
@@ -293,6 +294,7 @@ class KnownMap:
         """Re-stamp every known obstacle (used at reset)."""
         obs = self.world.known_obstacle
         self.blocked[:] = 0
+        self.bumped = False
         self.seen[:] = obs
         rows, cols = np.nonzero(obs)
         stamp_disks(self.blocked, rows.astype(np.int64), cols.astype(np.int64), self.offsets)
@@ -341,6 +343,19 @@ class KnownMap:
         own_r, own_c = self.cell_of(x, y)
         mark &= ~((rows[:, None] == own_r) & (cols[None, :] == own_c))
         self.blocked[np.ix_(rows, cols)] |= mark.astype(np.uint8)
+        self.bumped = self.bumped or bool(mark.any())
+
+    def forget_bumps(self) -> bool:
+        """Drop every collision mark, keeping what the lidar saw; True if there were any.
+
+        Marks ahead of the robot in a narrow passage can seal it in with no route
+        anywhere (BA* then gave up every goal and ended at 23 % of rl-cpp's
+        ``train_5_9``); a goal that cannot be routed is tried once more without them.
+        """
+        if not self.bumped:
+            return False
+        self.refresh_all()
+        return True
 
     # geometry ------------------------------------------------------------
     def cell_of(self, x: float, y: float) -> tuple[int, int]:
