@@ -59,10 +59,12 @@ class FrontierPlanner:
         self.known: KnownMap | None = None
         self.banned = np.zeros((0, 0), dtype=np.uint8)
         self._goal_cell: tuple[int, int] | None = None
+        self._covered_at_amnesty = -1
 
     def reset(self, known: KnownMap, pose: tuple[float, float, float]) -> None:
         self.known = known
         self.banned = np.zeros(known.shape, dtype=np.uint8)
+        self._covered_at_amnesty = -1
 
     def next_goal(self, pose: tuple[float, float, float]) -> tuple[float, float] | None:
         assert self.known is not None
@@ -76,15 +78,38 @@ class FrontierPlanner:
         # Aim a little way off so that a frontier at the robot's feet is not re-picked.
         min_dist = max(1, int(0.5 * world.config.robot.radius / k.cell))
         grids = (k.blocked, world.known_free, world.covered, world.known_obstacle, self.banned)
-        found = -1
-        for reach in (min_dist, 0):  # a frontier at the robot's feet only as a last resort
-            found = nearest_frontier(*grids, r * w + c, reach)
-            if found >= 0:
-                break
+        found = self._nearest(grids, r * w + c, min_dist)
+        if found < 0 and self._amnesty():
+            found = self._nearest(grids, r * w + c, min_dist)
         if found < 0:
             return None
         self._goal_cell = divmod(found, w)
         return k.centre_of(*self._goal_cell)
+
+    @staticmethod
+    def _nearest(grids: tuple[np.ndarray, ...], start: int, min_dist: int) -> int:
+        blocked, seen_free, covered, known_obstacle, banned = grids
+        for reach in (min_dist, 0):  # a frontier at the robot's feet only as a last resort
+            found = nearest_frontier(
+                blocked, seen_free, covered, known_obstacle, banned, start, reach
+            )
+            if found >= 0:
+                return int(found)
+        return -1
+
+    def _amnesty(self) -> bool:
+        """Lift the blacklist and the collision marks when nothing else is left, once per
+        gain in coverage: a goal given up mid-route (issue 9's bounds) is often reachable
+        from where the robot is now, and a 1 m ban disc covers much of a small room
+        (frontier ended at 40.8 % of rl-cpp's ``train_1_4`` with every frontier banned)."""
+        assert self.known is not None
+        covered = int(self.known.world.covered_cells)
+        if not self.banned.any() or covered <= self._covered_at_amnesty:
+            return False
+        self._covered_at_amnesty = covered
+        self.banned[:] = 0
+        self.known.forget_bumps()
+        return True
 
     def unreachable(self, goal: tuple[float, float]) -> None:
         assert self.known is not None
