@@ -131,9 +131,12 @@ def _report(
             "give the benchmark more --seconds"
         )
     learning = end - meter.start_time
-    sampler = UniformSampler(np.random.default_rng(0))
+    rng = np.random.default_rng(0)
+    # The agent's own batch assembly where it has one (LIRL: windows, imagined rows).
+    make_sampler = getattr(agent, "make_sampler", None)
+    sampler = make_sampler(rng) if make_sampler else UniformSampler(rng)
     update_flops = _flops(agent.update, sampler.sample(buffer, agent.batch_size, device))
-    obs = sampler.sample(buffer, cfg.n_envs, device).obs
+    obs = UniformSampler(rng).sample(buffer, cfg.n_envs, device).obs
     host = {k: v.cpu().numpy() for k, v in obs.items()} if isinstance(obs, dict) else obs.cpu()
     act_flops = _flops(agent.act, host)
     updates_per_sec = meter.count / learning
