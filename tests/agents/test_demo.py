@@ -28,6 +28,10 @@ def test_demo_puts_a_learned_agent_beside_the_planner(
     assert set(metrics["episodes"]) == {"spiral-stc", str(tmp_path / "run")}
     printed = capsys.readouterr().out
     assert "collisions/min" in printed
+    planner_row = next(line for line in printed.splitlines() if line.startswith("spiral-stc"))
+    coverage = float(planner_row.split()[1])
+    assert coverage == pytest.approx(metrics["episodes"]["spiral-stc"]["coverage"], abs=0.01)
+    assert 0.0 < coverage <= 100.0  # per cent, printed as the harness reports it
     assert "faster to 95 %: spiral-stc" in printed or "neither reached 95 %" in printed
 
 

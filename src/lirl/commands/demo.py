@@ -21,10 +21,10 @@ DEMO_MODELS = {
 """The shipped models the demo tries for each world, best first."""
 
 TABLE = (
-    ("coverage", "coverage %", 100.0),
-    ("t95_min", "t95 (min)", 1.0),
-    ("path_efficiency", "path efficiency", 1.0),
-    ("collisions_per_min", "collisions/min", 1.0),
+    ("coverage", "coverage %"),  # the harness reports coverage in per cent
+    ("t95_min", "t95 (min)"),
+    ("path_efficiency", "path efficiency"),
+    ("collisions_per_min", "collisions/min"),
 )
 
 
@@ -105,9 +105,9 @@ def run(args: argparse.Namespace) -> int:
 
 def _table(episodes: dict[str, dict[str, Any]]) -> str:
     width = max(len(a) for a in episodes) + 2
-    lines = [f"{'agent':<{width}}" + "".join(f"{label:>18}" for _, label, _ in TABLE)]
+    lines = [f"{'agent':<{width}}" + "".join(f"{label:>18}" for _, label in TABLE)]
     for agent, e in episodes.items():
-        cells = "".join(f"{e[key] * scale:>18.2f}" for key, _, scale in TABLE)
+        cells = "".join(f"{e[key]:>18.2f}" for key, _ in TABLE)
         lines.append(f"{agent:<{width}}{cells}")
     return "\n".join(lines)
 
@@ -124,4 +124,4 @@ def _verdict(episodes: dict[str, dict[str, Any]]) -> str:
         )
         return f"faster to 95 %: {fastest} ({reached[fastest]:.1f} min; {others})"
     best = max(episodes, key=lambda a: episodes[a]["coverage"])
-    return f"neither reached 95 %; {best} covered most ({100 * episodes[best]['coverage']:.1f} %)"
+    return f"neither reached 95 %; {best} covered most ({episodes[best]['coverage']:.1f} %)"
