@@ -31,8 +31,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from lirl.world.config import IN_MEMORY_MAP, SCENARIO_NAMES, EnvConfig, EpisodeConfig
-from lirl.world.env import CoverageEnv, Observation
-from lirl.world.grid import load_map
+from lirl.world.env import CoverageEnv, Observation, fixed_map
+from lirl.world.grid import GroundTruthMap
 from lirl.world.rooms import RoomSpec, generate_room
 
 RL_CPP_METERS_PER_PIXEL = 0.0375
@@ -263,7 +263,6 @@ class CurriculumEnv(gym.Env[Observation, NDArray[np.float32]]):
             truth = generate_room(
                 self.np_random, self.base.cell_size, self.base.robot.radius, stage.rooms
             )
-            free_area = float((~truth.obstacles).sum()) * truth.cell_size**2
             config = dataclasses.replace(
                 self.base,
                 scenario=IN_MEMORY_MAP,
@@ -271,7 +270,7 @@ class CurriculumEnv(gym.Env[Observation, NDArray[np.float32]]):
                 map_path=None,
                 start_pose=None,
                 changes=(),
-                episode=self._capped(episode, stage, free_area),
+                episode=self._capped(episode, stage, truth),
             )
             return CoverageEnv(config, render_mode=self.render_mode, ground_truth=truth)
         index = int(self.np_random.integers(len(stage.maps))) if stage.maps else 0
@@ -294,8 +293,6 @@ class CurriculumEnv(gym.Env[Observation, NDArray[np.float32]]):
             )
             return CoverageEnv(config, render_mode=self.render_mode)
         scale = float(stage.meters_per_pixel or 0.0)
-        truth = load_map(stage.maps[index], scale, scale)
-        free_area = float((~truth.obstacles).sum()) * truth.cell_size**2
         config = dataclasses.replace(
             self.base,
             scenario="mapfile",
@@ -305,14 +302,15 @@ class CurriculumEnv(gym.Env[Observation, NDArray[np.float32]]):
             cell_size=scale,
             start_pose=None,
             changes=(),
-            episode=self._capped(episode, stage, free_area),
         )
+        truth = fixed_map(config)  # the env's own loader: cached, and bounded by max_map_cells
+        assert truth is not None
+        config = dataclasses.replace(config, episode=self._capped(episode, stage, truth))
         return CoverageEnv(config, render_mode=self.render_mode, ground_truth=truth)
 
-    def _capped(self, episode: EpisodeConfig, stage: Stage, free_area: float) -> EpisodeConfig:
-        robot = self.base.robot
-        ideal = free_area / (self.base.swath_width * robot.max_linear_speed)
-        max_time = max(stage.time_factor * ideal, 10 * episode.dt)
+    def _capped(self, episode: EpisodeConfig, stage: Stage, truth: GroundTruthMap) -> EpisodeConfig:
+        free_area = float((~truth.obstacles).sum()) * truth.cell_size**2
+        max_time = max(stage.time_factor * self.base.ideal_time(free_area), 10 * episode.dt)
         return dataclasses.replace(
             episode,
             max_time=max_time,
