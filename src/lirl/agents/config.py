@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal, TypeVar, get_args
 
 # One set of validators for every config in lirl.
-from lirl.world.config import _positive, _require
+from lirl.world.config import _positive, _require, replace_paths
 from lirl.world.curriculum import CurriculumConfig
 
 if TYPE_CHECKING:
@@ -406,17 +406,7 @@ def config_value(config: RunConfig, path: str) -> Any:
 
 def with_changes(config: RunConfig, changes: Mapping[str, Any]) -> RunConfig:
     """``config`` with each dotted path set to its new value (and so re-validated)."""
-    top: dict[str, Any] = {}
-    sections: dict[str, dict[str, Any]] = {}
-    for path, value in changes.items():
-        head, _, rest = path.partition(".")
-        if rest:
-            sections.setdefault(head, {})[rest] = value
-        else:
-            top[head] = value
-    for name, values in sections.items():
-        top[name] = dataclasses.replace(getattr(config, name), **values)
-    return dataclasses.replace(config, **top)
+    return replace_paths(config, changes)
 
 
 def config_differences(saved: RunConfig, wanted: RunConfig) -> dict[str, tuple[Any, Any]]:

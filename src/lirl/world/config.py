@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar
 
 CoverageMode = Literal["mowing", "exploration"]
 ChangeKind = Literal["add", "remove"]
@@ -35,6 +36,25 @@ the map's reachable area, never under TIME_CAP_FLOOR seconds (the fixed cap it r
 def _require(condition: bool, message: str) -> None:
     if not condition:
         raise ValueError(message)
+
+
+_D = TypeVar("_D")
+
+
+def replace_paths(config: _D, changes: Mapping[str, Any]) -> _D:
+    """``config`` (a frozen dataclass) with each ``"field"`` or ``"section.field"`` set,
+    rebuilt through the dataclasses so every value is validated as if written in code."""
+    top: dict[str, Any] = {}
+    sections: dict[str, dict[str, Any]] = {}
+    for path, value in changes.items():
+        section, _, name = path.rpartition(".")
+        if section:
+            sections.setdefault(section, {})[name] = value
+        else:
+            top[name] = value
+    for section, fields in sections.items():
+        top[section] = dataclasses.replace(getattr(config, section), **fields)
+    return dataclasses.replace(config, **top)  # type: ignore[type-var]
 
 
 def _positive(name: str, value: float) -> None:

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from lirl.world.config import SECTIONS, EnvConfig, ObstacleChange
+from lirl.world.config import SECTIONS, EnvConfig, ObstacleChange, replace_paths
 
 TOP_LEVEL = ("cell_size", "map_seed", "start_pose", "max_map_cells")
 """Top-level fields an override may set; the map itself comes from ``--scenario`` or ``--map``,
@@ -196,19 +196,10 @@ def _changes(value: Any) -> tuple[ObstacleChange, ...]:
 
 def apply_overrides(config: EnvConfig, values: Mapping[str, Any]) -> EnvConfig:
     """``config`` with the dotted-key ``values`` set, validated by the config's own checks."""
-    top: dict[str, Any] = {}
-    sections: dict[str, dict[str, Any]] = {}
-    for key, value in values.items():
+    for key in values:
         if key != "changes":
-            _field_type(key)
-        section, _, name = key.rpartition(".")
-        if section:
-            sections.setdefault(section, {})[name] = value
-        else:
-            top[name] = value
-    for section, fields in sections.items():
-        top[section] = dataclasses.replace(getattr(config, section), **fields)
-    return dataclasses.replace(config, **top)
+            _field_type(key)  # an unknown key names itself before anything is built
+    return replace_paths(config, values)
 
 
 def build_env_config(
