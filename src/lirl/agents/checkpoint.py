@@ -50,7 +50,8 @@ _PARTIAL = re.compile(r"^\.step_\d+\.partial-(\d+)$")
 _NO_SPACE = (errno.ENOSPC, errno.EDQUOT)
 
 
-def _sha256(path: Path) -> str:
+def file_sha256(path: Path) -> str:
+    """SHA-256 of a file, read in 8 MB chunks (replay arrays run to a GB)."""
     digest = hashlib.sha256()
     with path.open("rb") as f:
         for chunk in iter(lambda: f.read(1 << 23), b""):
@@ -122,7 +123,7 @@ def _write_files(
         "format": FORMAT,
         "step": step,
         "files": {
-            name: {"bytes": (tmp / name).stat().st_size, "sha256": _sha256(tmp / name)}
+            name: {"bytes": (tmp / name).stat().st_size, "sha256": file_sha256(tmp / name)}
             for name in files
         },
     }
@@ -203,7 +204,7 @@ def verify_checkpoint(path: Path) -> dict[str, Any]:
             raise CheckpointError(
                 f"{file}: {size} bytes, manifest says {meta['bytes']} (truncated or replaced)"
             )
-        if _sha256(file) != meta["sha256"]:
+        if file_sha256(file) != meta["sha256"]:
             raise CheckpointError(f"{file}: SHA-256 does not match the manifest (tampered)")
     return manifest
 

@@ -10,7 +10,6 @@ figures and the command that measured them, the SHA-256 of the weights).
 
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 from typing import Any
@@ -19,7 +18,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from lirl.agents.checkpoint import load_checkpoint, resolve_checkpoint
+from lirl.agents.checkpoint import file_sha256, load_checkpoint, resolve_checkpoint
 from lirl.agents.config import config_from_dict, config_to_dict
 from lirl.agents.controller import PolicyController, load_agent
 from lirl.agents.factory import make_agent
@@ -28,10 +27,6 @@ from lirl.agents.sac import SAC
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 PREFIX = "pretrained:"
 FORMAT = 1
-
-
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def available_models(models_dir: Path = MODELS_DIR) -> dict[str, dict[str, Any]]:
@@ -88,7 +83,7 @@ def export_policy(
         "trained_steps": int(state["run"]["step"]),
     }
     torch.save(payload, weights)
-    full_card = {**card, "name": name, "agent": config.agent, "sha256": _sha256(weights)}
+    full_card = {**card, "name": name, "agent": config.agent, "sha256": file_sha256(weights)}
     (models_dir / f"{name}.json").write_text(json.dumps(full_card, indent=1) + "\n")
     return weights
 
@@ -112,7 +107,7 @@ def load_pretrained(name: str, models_dir: Path = MODELS_DIR) -> PolicyControlle
         listed = ", ".join(sorted(cards)) or "none shipped"
         raise ValueError(f"unknown pretrained model {name!r}; available: {listed}")
     weights = models_dir / f"{name}.pt"
-    if not weights.is_file() or _sha256(weights) != cards[name]["sha256"]:
+    if not weights.is_file() or file_sha256(weights) != cards[name]["sha256"]:
         raise ValueError(
             f"pretrained model {name!r}: {weights} is missing or does not match "
             "the SHA-256 on its card"
