@@ -91,6 +91,20 @@ def test_resume_keeps_the_saved_settings_and_refuses_to_change_what_the_run_lear
     assert run.config == replace(config, total_steps=90, torch_threads=2)
 
 
+def test_a_coverage_config_read_back_from_config_json_differs_in_nothing() -> None:
+    """The env's tuples come back from JSON as lists; a resume must not call that a change."""
+    import json
+
+    from lirl.agents.config import config_differences, config_from_dict, config_to_dict
+    from lirl.world.config import EnvConfig
+
+    world = EnvConfig.for_scenario("office").to_dict()
+    config = replace(tiny("sac"), env_id="lirl/Coverage-v0", env_kwargs={"config": world})
+    reread = config_from_dict(json.loads(json.dumps(config_to_dict(config))))
+    assert reread.env_kwargs != config.env_kwargs  # () became []
+    assert config_differences(config, reread) == {}
+
+
 def test_a_new_run_refuses_a_directory_holding_one_and_overwrite_replaces_it(
     tmp_path: Path,
 ) -> None:

@@ -431,8 +431,17 @@ def _flatten(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
         if isinstance(value, dict) and key != "env_kwargs":
             out.update(_flatten(value, f"{prefix}{key}."))
         else:
-            out[prefix + key] = tuple(value) if isinstance(value, list) else value
+            out[prefix + key] = _frozen(value)
     return out
+
+
+def _frozen(value: Any) -> Any:
+    """Lists as tuples at every depth, so a JSON-loaded config equals the one it saved."""
+    if isinstance(value, dict):
+        return {k: _frozen(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return tuple(_frozen(v) for v in value)
+    return value
 
 
 def config_to_dict(config: RunConfig) -> dict[str, Any]:
