@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 from dataclasses import replace
 from pathlib import Path
 
@@ -50,6 +51,9 @@ def test_stages_advance_and_the_stage_is_saved_and_resumed(tmp_path: Path) -> No
     assert run.state.curriculum is not None
     reached = run.state.curriculum.stage
     assert reached >= 1
+    with (tmp_path / "episodes.csv").open() as f:
+        stages = [int(row["stage"]) for row in csv.DictReader(f)]
+    assert stages[0] == 0 and stages == sorted(stages) and stages[-1] <= reached
     saved, _ = load_checkpoint(latest_checkpoint(tmp_path))
     assert saved["run"]["curriculum"]["stage"] == reached
     assert config_from_dict(saved["config"]).curriculum == CURRICULUM

@@ -33,6 +33,12 @@ def _scalars(tb: Path, tag: str) -> list[tuple[int, float]]:
     return [(e.step, e.value) for e in events.Scalars(tag)]
 
 
+def _rows_without_seconds(run: Path) -> list[list[str]]:
+    rows = [line.split(",") for line in (run / "episodes.csv").read_text().splitlines()]
+    assert rows[0][-1] == "seconds" and all(float(row[-1]) >= 0 for row in rows[1:])
+    return [row[:-1] for row in rows]
+
+
 def test_a_run_killed_after_a_checkpoint_resumes_to_the_uninterrupted_record(
     tmp_path: Path,
 ) -> None:
@@ -52,8 +58,8 @@ def test_a_run_killed_after_a_checkpoint_resumes_to_the_uninterrupted_record(
         whole.agent.online.parameters(), resumed.agent.online.parameters(), strict=True
     ):
         assert torch.equal(a, b)
-    csv = (tmp_path / "whole" / "episodes.csv").read_text()
-    assert (tmp_path / "killed" / "episodes.csv").read_text() == csv
+    whole_rows, resumed_rows = (_rows_without_seconds(tmp_path / r) for r in ("whole", "killed"))
+    assert resumed_rows == whole_rows  # wall-clock alone differs between the two
     steps = [s for s, _ in _scalars(tmp_path / "killed" / "tb", "train/loss/critic")]
     assert steps and len(steps) == len(set(steps)), "TensorBoard shows a step twice"
     for tag in ("episode/return", "train/loss/critic"):
@@ -165,4 +171,23 @@ def test_episodes_csv_has_its_header_before_the_first_episode(tmp_path: Path) ->
     path = tmp_path / "episodes.csv"
     path.touch()  # an empty file left by a run killed at once
     with EpisodeCsv(path):
-        assert path.read_text().splitlines() == ["step,episode,return,coverage"]  # flushed
+        assert path.read_text().splitlines() == [",".join(EpisodeCsv.HEADER)]  # flushed
+
+
+def test_a_resumed_run_keeps_training_seconds_and_pads_an_older_four_column_csv(
+    tmp_path: Path,
+) -> None:
+    config = tiny("sac", total_steps=80, checkpoint_every=40)
+    train(config, tmp_path)
+    path = tmp_path / "episodes.csv"
+    old = [row.split(",")[:4] for row in path.read_text().splitlines()]
+    path.write_text("\n".join(",".join(row) for row in old) + "\n")  # as runs before the columns
+    resumed = train(replace(config, total_steps=120), tmp_path, resume=True)
+    rows = [row.split(",") for row in path.read_text().splitlines()]
+    assert rows[0] == list(EpisodeCsv.HEADER)
+    early = [row for row in rows[1:] if int(row[0]) <= 80]  # the checkpoint resumed from
+    late = [row for row in rows[1:] if int(row[0]) > 80]
+    assert early and all(row[4:] == ["", ""] for row in early)
+    seconds = [float(row[5]) for row in late]
+    assert late and seconds == sorted(seconds)
+    assert resumed.state.elapsed() >= seconds[-1] > 0

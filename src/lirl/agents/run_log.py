@@ -116,13 +116,17 @@ class RunLog:
 class EpisodeCsv:
     """episodes.csv: one row per finished training episode (the learning curve).
 
+    ``stage`` is the curriculum stage the episode was drawn from (empty without
+    a curriculum) and ``seconds`` the run's training wall-clock at its end,
+    summed over resumes, so curves can be read against time as well as steps.
     Opened at ``start_step`` > 0, rows past that step (written by a run killed
-    after its last checkpoint) are dropped first. The header is written and
+    after its last checkpoint) are dropped first; a file of an older run
+    without the last two columns gets them, empty. The header is written and
     flushed as soon as the file is empty, so a run killed before its first
     episode still leaves a well-formed file.
     """
 
-    HEADER = ("step", "episode", "return", "coverage")
+    HEADER = ("step", "episode", "return", "coverage", "stage", "seconds")
 
     def __init__(self, path: Path, start_step: int = 0) -> None:
         if start_step > 0 and path.exists():
@@ -139,20 +143,46 @@ class EpisodeCsv:
     def __exit__(self, *exc: object) -> None:
         self.file.close()
 
-    def row(self, step: int, episode: int, ret: float, coverage: float | None) -> None:
-        self.writer.writerow([step, episode, f"{ret:.6g}", "" if coverage is None else coverage])
+    def row(
+        self,
+        step: int,
+        episode: int,
+        ret: float,
+        coverage: float | None,
+        stage: int | None = None,
+        seconds: float | None = None,
+    ) -> None:
+        self.writer.writerow(
+            [
+                step,
+                episode,
+                f"{ret:.6g}",
+                _blank(coverage),
+                _blank(stage),
+                "" if seconds is None else f"{seconds:.1f}",
+            ]
+        )
         self.file.flush()
+
+
+def _blank(value: object) -> object:
+    return "" if value is None else value
 
 
 def _drop_rows_after(path: Path, step: int) -> None:
     """Rewrite ``path`` (atomically) with only the rows of steps ≤ ``step``.
 
-    A half-written last line (a kill mid-row) does not parse and goes too.
+    A half-written last line (a kill mid-row) does not parse and goes too;
+    rows of the older four-column file are padded to the current header.
     """
     with path.open(newline="") as f:
         rows = list(csv.reader(f))
-    kept = [EpisodeCsv.HEADER] + [
-        row for row in rows[1:] if len(row) == 4 and row[0].isdigit() and int(row[0]) <= step
+    width = len(rows[0]) if rows else len(EpisodeCsv.HEADER)
+    padding = [""] * (len(EpisodeCsv.HEADER) - width)
+    kept = [list(EpisodeCsv.HEADER)] + [
+        row + padding
+        for row in rows[1:]
+        if len(row) == width and row[0].isdigit() and int(row[0]) <= step
     ]
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     with tmp.open("w", newline="") as f:

@@ -71,17 +71,30 @@ class RunState:
     rng: np.random.Generator = field(default_factory=np.random.default_rng)
     curriculum: CurriculumProgress | None = None
     warm_steps: int = 0  # env steps the DAgger warm start took (0: not run yet)
+    seconds: float = 0.0  # training wall-clock, summed over the calls that resumed the run
+    _clock_origin: float | None = field(default=None, repr=False, compare=False)
 
     @classmethod
     def fresh(cls, config: RunConfig) -> RunState:
         progress = None if config.curriculum is None else CurriculumProgress(config.curriculum)
         return cls(rng=np.random.default_rng(config.seed), curriculum=progress)
 
+    def start_clock(self) -> None:
+        """Count wall-clock from now on, on top of the seconds already trained."""
+        self._clock_origin = time.monotonic() - self.seconds
+
+    def elapsed(self) -> float:
+        """Training seconds so far (the saved total while the clock is not running)."""
+        if self._clock_origin is None:
+            return self.seconds
+        return time.monotonic() - self._clock_origin
+
     def state_dict(self) -> dict[str, Any]:
         state = {
             "step": self.step,
             "episodes": self.episodes,
             "warm_steps": self.warm_steps,
+            "seconds": self.elapsed(),
             "numpy_rng": self.rng.bit_generator.state,
             "torch_rng": torch.get_rng_state(),
         }
@@ -95,6 +108,8 @@ class RunState:
         self.step = int(state["step"])
         self.episodes = int(state["episodes"])
         self.warm_steps = int(state.get("warm_steps", 0))
+        self.seconds = float(state.get("seconds", 0.0))
+        self._clock_origin = None
         self.rng.bit_generator.state = state["numpy_rng"]
         torch.set_rng_state(state["torch_rng"])
         if "cuda_rng" in state and torch.cuda.is_available():
@@ -266,6 +281,7 @@ def learn(run: Run) -> None:
     No final checkpoint: :func:`train_run` writes it, ``lirl bench train`` does not.
     """
     cfg, start = run.config, run.state.step
+    run.state.start_clock()
     with (
         RunLog(run.out_dir / "tb", cfg.total_steps, start, cfg.progress) as log,
         EpisodeCsv(run.out_dir / "episodes.csv", start) as episodes,
@@ -331,12 +347,20 @@ class _Episodes:
             if curriculum is not None and curriculum.record(bool(terminated[e])):
                 self.envs.call("set_stage", curriculum.stage)
                 self.log.scalars({"stage": curriculum.stage}, self.run.state.step, "curriculum/")
-            coverage = _final_info(infos, int(e)).get("coverage")
+            final = _final_info(infos, int(e))
+            coverage, stage = final.get("coverage"), final.get("curriculum_stage")
             cov = None if coverage is None else float(coverage)
-            self.run.state.episodes += 1
-            step = self.run.state.step
-            self.log.episode(step, float(self.returns[e]), cov)
-            self.csv.row(step, self.run.state.episodes, float(self.returns[e]), cov)
+            state = self.run.state
+            state.episodes += 1
+            self.log.episode(state.step, float(self.returns[e]), cov)
+            self.csv.row(
+                state.step,
+                state.episodes,
+                float(self.returns[e]),
+                cov,
+                None if stage is None else int(stage),
+                state.elapsed(),
+            )
             self.returns[e] = 0.0
 
 

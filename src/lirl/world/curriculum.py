@@ -219,6 +219,7 @@ class CurriculumEnv(gym.Env[Observation, NDArray[np.float32]]):
         self._fixed: dict[tuple[int, int], CoverageEnv] = {}
         self._env: CoverageEnv | None = None
         self.stage = 0
+        self._episode_stage = 0
         self.set_stage(stage)
 
     def set_stage(self, stage: int) -> None:
@@ -245,14 +246,15 @@ class CurriculumEnv(gym.Env[Observation, NDArray[np.float32]]):
     ) -> tuple[Observation, dict[str, Any]]:
         super().reset(seed=seed)
         self._env = self._draw(self.curriculum.stages[self.stage])
+        self._episode_stage = self.stage  # a promotion mid-episode does not relabel it
         obs, info = self._env.reset(seed=int(self.np_random.integers(2**31)), options=options)
-        return obs, {**info, "curriculum_stage": self.stage}
+        return obs, {**info, "curriculum_stage": self._episode_stage}
 
     def step(
         self, action: NDArray[np.float32]
     ) -> tuple[Observation, SupportsFloat, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
-        return obs, reward, terminated, truncated, {**info, "curriculum_stage": self.stage}
+        return obs, reward, terminated, truncated, {**info, "curriculum_stage": self._episode_stage}
 
     def render(self) -> NDArray[np.uint8] | None:
         return self.env.render()
