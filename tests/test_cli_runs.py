@@ -43,6 +43,22 @@ def test_resume_reports_the_settings_it_changes(
     assert json.loads((run / "config.json").read_text())["total_steps"] == 220
 
 
+def test_max_seconds_stops_one_call_and_a_resume_without_it_runs_to_the_end(
+    pendulum_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run = _copy(pendulum_run, tmp_path / "run")
+    shutil.rmtree(run / "checkpoints" / "step_0000000200")
+    argv = ["train", "--resume", str(run), "--steps", "100000"]
+    assert main([*argv, "--max-seconds", "0.5"]) == 0
+    out = capsys.readouterr().out
+    stopped = int(out.split("to step ")[1].split()[0])
+    assert 100 < stopped < 100000
+    assert json.loads((run / "config.json").read_text())["max_seconds"] == 0.5
+    assert main(["train", "--resume", str(run), "--steps", str(stopped + 50)]) == 0
+    assert f"to step {stopped + 50} on" in capsys.readouterr().out
+    assert json.loads((run / "config.json").read_text())["max_seconds"] is None
+
+
 def test_overwrite_replaces_the_run_with_no_old_checkpoint_left(
     pendulum_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

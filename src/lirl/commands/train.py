@@ -39,6 +39,7 @@ FLAG_PATHS: dict[str, tuple[str, ...]] = {
     "--mirror": ("mirror",),
     "--compile": ("compile",),
     "--conv-channels": ("encoder.conv_channels",),
+    "--max-seconds": ("max_seconds",),
     "--feature-dim": ("encoder.feature_dim",),
 }
 ENV_FLAGS = "--scenario/--map/--preset/--config/--coverage/--set"
@@ -94,6 +95,11 @@ def add_parser(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--overwrite", action="store_true", help="replace the run --out holds, if any"
+    )
+    parser.add_argument(
+        "--max-seconds",
+        type=float,
+        help="stop this call after S seconds of training and checkpoint (--resume goes on)",
     )
     parser.add_argument("--checkpoint-every", type=int, help="default 5000")
     parser.add_argument("--eval-every", type=int, help="default 10000")
@@ -293,7 +299,9 @@ def _resume_config(args: argparse.Namespace) -> Any:
         raise ValueError("--resume continues a run and --overwrite replaces it: pick one")
     if args.out is not None and args.out.resolve() != args.resume.resolve():
         raise ValueError(f"--out {args.out} and --resume {args.resume} name different runs")
-    config = with_changes(saved_config(args.resume), _typed_settings(args))
+    # A wall-clock limit belongs to the call that gave it, not to every later resume.
+    saved = with_changes(saved_config(args.resume), {"max_seconds": None})
+    config = with_changes(saved, _typed_settings(args))
     return with_changes(config, _lever_settings(args, config))
 
 
