@@ -9,7 +9,15 @@ import numpy as np
 import pytest
 
 from lirl.cli import main
-from lirl.experiments.learning_curve import read_baseline, read_run, smoothed
+from lirl.experiments.learning_curve import (
+    Curve,
+    group_mean,
+    parse_run_argument,
+    read_baseline,
+    read_run,
+    smoothed,
+    x_values,
+)
 
 
 def write_run(directory: Path) -> Path:
@@ -47,3 +55,45 @@ def test_cli_writes_the_figure(tmp_path: Path, capsys: pytest.CaptureFixture[str
     )
     assert code == 0 and out.stat().st_size > 0
     assert "2 episodes" in capsys.readouterr().out
+
+
+def write_timed_run(directory: Path, coverages: list[float], every: int) -> Path:
+    directory.mkdir()
+    rows = ["step,episode,return,coverage,stage,seconds"]
+    rows += [
+        f"{every * (i + 1)},{i + 1},0,{c},0,{360.0 * (i + 1)}" for i, c in enumerate(coverages)
+    ]
+    (directory / "episodes.csv").write_text("\n".join(rows) + "\n")
+    return directory
+
+
+def test_seeds_average_their_trailing_means_at_the_same_step() -> None:
+    a = Curve("sac", np.array([100.0, 200.0]), np.array([10.0, 30.0]), np.array([0.1, 0.2]))
+    b = Curve("sac", np.array([150.0, 250.0]), np.array([50.0, 70.0]), np.array([0.1, 0.2]))
+    grid, mean, low, high = group_mean([a, b], "steps", window=1, points=3)
+    np.testing.assert_allclose(grid, [150.0, 175.0, 200.0])  # where both runs have a value
+    np.testing.assert_allclose(mean, [30.0, 30.0, 40.0])  # (10+50)/2, then (30+50)/2
+    np.testing.assert_allclose(low, [10.0, 10.0, 30.0])
+    np.testing.assert_allclose(high, [50.0, 50.0, 50.0])
+
+
+def test_wall_clock_axis_reads_seconds_and_refuses_an_untimed_run(tmp_path: Path) -> None:
+    timed = read_run(write_timed_run(tmp_path / "t", [0.2, 0.4], 500))
+    np.testing.assert_allclose(x_values(timed, "hours"), [0.1, 0.2])
+    untimed = read_run(write_run(tmp_path / "u"))
+    with pytest.raises(ValueError, match="without wall-clock"):
+        x_values(untimed, "hours")
+    assert parse_run_argument("lirl=runs/a") == ("lirl", Path("runs/a"))
+    assert parse_run_argument("runs/a") == (None, Path("runs/a"))
+
+
+def test_cli_plots_seed_groups_against_hours(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    runs = [write_timed_run(tmp_path / f"s{i}", [0.1 * i, 0.2 * i, 0.3 * i], 400) for i in (1, 2)]
+    out = tmp_path / "curve.png"
+    argv = ["plot", "curve", "--x", "hours", "--window", "1", "--out", str(out)]
+    assert main([*argv, "--run", f"sac={runs[0]}", "--run", f"sac={runs[1]}"]) == 0
+    printed = capsys.readouterr().out
+    assert "30.0 %" in printed and "60.0 %" in printed and "mean 45.0 ± 15.0 %" in printed
+    assert out.stat().st_size > 0
