@@ -74,3 +74,18 @@ def test_cli_default_curriculum_and_a_bad_file(
     code = main(["train", "--curriculum-maps", str(tmp_path), "--steps", "10"])
     assert code == 2
     assert "--curriculum-maps needs --curriculum default" in capsys.readouterr().err
+
+
+def test_map_paths_of_a_curriculum_file_are_relative_to_the_file(tmp_path: Path) -> None:
+    import argparse
+
+    from lirl.commands.train import load_curriculum
+
+    folder = tmp_path / "curricula"
+    folder.mkdir()
+    (folder / "maps.toml").write_text(
+        '[[stages]]\nname = "files"\nmaps = ["../maps/a.png", "/abs/b.png"]\n'
+        "meters_per_pixel = 0.05\n"
+    )
+    loaded = load_curriculum(None, argparse.Namespace(curriculum=str(folder / "maps.toml")))
+    assert loaded.stages[0].maps == (str(tmp_path / "maps" / "a.png"), "/abs/b.png")

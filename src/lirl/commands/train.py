@@ -369,4 +369,9 @@ def load_curriculum(config: Any, args: argparse.Namespace) -> Any:
         data = tomllib.loads(text) if path.suffix == ".toml" else json.loads(text)
     except (tomllib.TOMLDecodeError, json.JSONDecodeError) as error:
         raise ValueError(f"--curriculum {str(path)!r}: {error}") from None
+    # Map paths are relative to the file, so a curriculum travels with its maps; the
+    # run saves them absolute, so its config finds them from any working directory.
+    for stage in data.get("stages", ()):
+        if isinstance(stage, dict) and isinstance(stage.get("maps"), list):
+            stage["maps"] = [str((path.parent / str(m)).resolve()) for m in stage["maps"]]
     return CurriculumConfig.from_dict(data)
