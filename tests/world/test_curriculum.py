@@ -118,9 +118,9 @@ def test_env_draws_each_episode_from_the_current_stage(tmp_path: Path) -> None:
     assert env.observation_space.contains(obs)
     env.set_stage(1)
     info = env.step(np.zeros(2, dtype=np.float32))[4]
-    assert info["curriculum_stage"] == 1
-    assert env.env.config.scenario == "in-memory"  # the running episode keeps its world
-    env.reset(seed=1)
+    assert info["curriculum_stage"] == 0  # the running episode keeps its world and its label
+    assert env.env.config.scenario == "in-memory"
+    assert env.reset(seed=1)[1]["curriculum_stage"] == 1
     assert env.env.config.map_path == str(tmp_path / "room.npy")
     assert env.env.config.episode.goal_coverage == 0.85
     with pytest.raises(ValueError, match="curriculum stage must be in"):
