@@ -99,12 +99,28 @@ def test_mixing_refuses_too_few_rows_and_a_one_sided_discount(imagination: Imagi
         imagined_count(10, 1.0)
 
 
-def test_terminations_cut_rollouts_yet_the_count_is_exact(imagination: Imagination) -> None:
+def test_terminations_cut_rollouts_yet_the_count_is_exact_from_one_rollout(
+    imagination: Imagination,
+) -> None:
     with torch.no_grad():
         imagination.world_model.nets.termination[-1].bias.fill_(50.0)
-    batch = imagination.transitions(policy(), 11)
+    acting = policy()
+    rows: list[int] = []
+
+    def counted(obs: dict[str, torch.Tensor]) -> torch.Tensor:
+        rows.append(len(obs["lidar"]))
+        return acting(obs)  # type: ignore[operator]
+
+    batch = imagination.transitions(counted, 11)
     assert len(batch) == 11 and torch.all(batch.terminated == 1)
     assert np.all(batch.env_index == IMAGINED)
+    # Every step ended its trajectory, yet one batched rollout of ⌈11 / 5⌉ rows sufficed,
+    # and each row after the first step began again from a real starting observation.
+    assert rows == [3] * 5
+    assert isinstance(batch.obs, dict) and imagination.start_obs is not None
+    pool = imagination.start_obs["maps"].flatten(1)
+    starts = batch.obs["maps"].flatten(1)
+    assert all(bool((pool == row).all(1).any()) for row in starts)
 
 
 def test_starting_latents_are_refreshed_every_tau_update_env_steps() -> None:

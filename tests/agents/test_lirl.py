@@ -89,6 +89,25 @@ def test_the_world_model_fills_its_share_of_the_batch_and_its_latent_enters_the_
     assert model.updates == updates + 1 and "mspl/n_mean" in metrics
 
 
+@pytest.mark.parametrize(("every", "trained_at"), [(1, [0, 1, 2, 3, 4, 5, 6]), (3, [0, 3, 6])])
+def test_the_world_model_trains_on_every_train_every_th_update(
+    every: int, trained_at: list[int]
+) -> None:
+    model = WorldModel(MAP_SPACE, 2, replace(small_lim(), train_every=every))
+    agent = LIRL(MAP_SPACE, 2, LirlConfig(), SMALL, n_envs=1, capacity=100, world_model=model)
+    buffer = filled_buffer(agent)
+    sampler = agent.make_sampler(np.random.default_rng(0))
+    seen = []
+    for update in range(7):
+        batch = sampler.sample(buffer, 16, torch.device("cpu"))
+        before = model.updates
+        metrics = agent.update(batch)
+        assert (batch.sequences is not None) == (model.updates > before) == ("wm/kl" in metrics)
+        if model.updates > before:
+            seen.append(update)
+    assert seen == trained_at  # train_every = 1: one world-model step per update, as before
+
+
 @pytest.mark.parametrize(
     ("config", "memory", "priorities", "mspl"),
     [

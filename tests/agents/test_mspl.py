@@ -50,6 +50,42 @@ def test_windows_stop_at_episode_ends_and_at_the_ring_head() -> None:
     assert lengths.tolist() == [4, 2, 1, 5, 3, 3, 1]
 
 
+def test_a_window_holds_each_observation_it_needs_once() -> None:
+    buffer = episode_buffer()
+    slot = np.array([0, 1, 2, 5, 6, 6])  # overlapping windows, one slot drawn twice
+    window = gather_window(buffer, np.zeros(6, np.int64), slot, 5, torch.device("cpu"))
+    assert isinstance(window.obs, torch.Tensor)
+    stored = window.obs[:, 0].tolist()
+    assert len(stored) == len(set(stored))
+    for row, (start, length) in enumerate(zip(slot, window.length.tolist(), strict=True)):
+        for k in range(6):
+            at = int(window.index[row, k])
+            if k == 1 or k > length:  # o_{t+1} is the batch's next_obs; past L is never read
+                assert at == -1
+            else:
+                assert stored[at] == buffer.obs[""][0, start + k, 0]
+    # 24 needed entries (o_{t+1} aside) over episode 1's slots 0..4 (final obs in 4) and
+    # episode 2's 5..11: 12 distinct observations, each encoded once.
+    assert int((window.index >= 0).sum()) == 24 and len(stored) == 12
+
+
+def test_values_from_the_distinct_observations_equal_encoding_every_step() -> None:
+    torch.manual_seed(0)
+    buffer = episode_buffer()
+    sac = SAC(BOX, 1, SACConfig(hidden=(8,), gamma=GAMMA, q_target="value"))
+    target = AdaptiveNStep(LirlConfig(horizon=5), 1, 40, lambda x, f: x.target_value(f))
+    slot = np.array([0, 1, 5, 6, 7, 12])
+    x = inputs_for(sac, buffer, slot)
+    with torch.no_grad():
+        x.next_features = sac.target_encoder(x.batch.next_obs)
+        values = target.step_values(x, x.batch.window)  # type: ignore[arg-type]
+        for row, start in enumerate(slot.tolist()):
+            length = int(x.batch.window.length[row])  # type: ignore[union-attr]
+            steps = torch.from_numpy(buffer.obs[""][0, start : start + length + 1])
+            plain = sac.target_value(sac.target_encoder(steps))
+            assert torch.allclose(values[row, : length + 1], plain, atol=1e-6)
+
+
 def make_target(**overrides: object) -> tuple[AdaptiveNStep, SAC]:
     config = LirlConfig(horizon=5, **overrides)  # type: ignore[arg-type]
     sac = SAC(BOX, 1, SACConfig(hidden=(4,), gamma=GAMMA, q_target="value"))

@@ -95,6 +95,26 @@ def test_imagined_rollouts_chain_decoded_observations_in_the_buffer_format() -> 
     assert torch.isfinite(batch.reward).all()
 
 
+def test_a_predicted_termination_restarts_the_row_from_a_fresh_start() -> None:
+    model = WorldModel(MAP_SPACE, 2, SMALL)
+    with torch.no_grad():
+        model.nets.termination[-1].bias.fill_(50.0)  # every step predicted terminal
+    fresh = {"maps": torch.full((4, 12, 16, 16), 7, dtype=torch.uint8), "lidar": torch.zeros(4, 8)}
+    asked: list[int] = []
+
+    def restart(count: int) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
+        asked.append(count)
+        return {k: v[:count] for k, v in fresh.items()}, torch.zeros(count, SMALL.latent_dim)
+
+    obs = {"maps": torch.zeros(3, 12, 16, 16, dtype=torch.uint8), "lidar": torch.zeros(3, 8)}
+    policy = lambda o: torch.zeros(len(o["lidar"]), 2)  # noqa: E731
+    batch = model.imagine(obs, policy, horizon=5, restart=restart)
+    assert len(batch) == 15 and torch.all(batch.terminated == 1)
+    assert asked == [3, 3, 3, 3]  # no restart after the last step
+    assert isinstance(batch.obs, dict)
+    assert torch.all(batch.obs["maps"][3:] == 7)  # each later step starts from a fresh o_0
+
+
 def test_a_predicted_termination_ends_its_rollout() -> None:
     model = WorldModel(MAP_SPACE, 2, SMALL)
     with torch.no_grad():
@@ -137,5 +157,8 @@ def test_bad_settings_and_spaces_are_refused_with_a_named_error() -> None:
         LIMConfig(imagined_share=1.0)
     with pytest.raises(ValueError, match="lim.horizon"):
         LIMConfig(horizon=0)
+    for every in (0, 1.5, True):
+        with pytest.raises(ValueError, match="lim.train_every must be a positive integer"):
+            LIMConfig(train_every=every)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="Dict observation space"):
         WorldModel(gym.spaces.Box(-1, 1, (3,)), 1)

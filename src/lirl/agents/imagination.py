@@ -7,6 +7,10 @@
 2. :meth:`Imagination.transitions` rolls ⌈n / T⌉ trajectories of T = 5 steps from
    randomly drawn starts with the current policy, acting on decoded observations
    (the policy is the agent's own, observation in, action out), and keeps ``n``.
+   A trajectory the termination head ends is followed, in the same row of the same
+   batched rollout, by a new one from a fresh start, so one rollout always yields
+   the ⌈n / T⌉ · T ≥ n transitions (re-rolling the missing rows cost up to five
+   rollouts of a few rows each with an untrained head; docs/benchmarks.md).
 3. :func:`mix_batches` makes a training batch of which exactly
    :func:`imagined_count` (= round(γ_im · B), γ_im = 0.3) rows are imagined.
 
@@ -131,25 +135,21 @@ class Imagination:
         self.refresh(real_obs(), env_step)
         return True
 
-    @torch.no_grad()
-    def transitions(self, policy: Policy, n: int) -> Batch:
-        """Exactly ``n`` imagined transitions from ⌈n / T⌉ + more rollouts as terminations cut."""
+    def starts(self, count: int) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
+        """``count`` starts drawn from the refreshed pool: o_0 and z_0 ~ q_φ(z | o_0)."""
         if self.start_obs is None or self.start_mean is None or self.start_std is None:
             raise RuntimeError("imagination has no starting latents: call refresh first")
+        pick = torch.from_numpy(self.rng.integers(0, len(self.start_mean), size=count))
+        z0 = torch.normal(self.start_mean[pick], self.start_std[pick])
+        return {k: v[pick] for k, v in self.start_obs.items()}, z0
+
+    @torch.no_grad()
+    def transitions(self, policy: Policy, n: int) -> Batch:
+        """Exactly ``n`` imagined transitions from one batched rollout of ⌈n / T⌉ starts."""
         horizon = self.config.horizon
-        parts: list[Batch] = []
-        have = 0
-        while not parts or have < n:  # n = 0 still rolls one start: a batch needs its keys
-            starts = max(1, math.ceil((n - have) / horizon))
-            pick = torch.from_numpy(self.rng.integers(0, len(self.start_mean), size=starts))
-            z0 = torch.normal(self.start_mean[pick], self.start_std[pick])
-            obs = {k: v[pick] for k, v in self.start_obs.items()}
-            parts.append(self.world_model.imagine(obs, policy, horizon, start=z0))
-            have += len(parts[-1])
-        out = parts[0]
-        for part in parts[1:]:
-            out = concat_batches(out, part)
-        return _rows(out, n)
+        obs, z0 = self.starts(max(1, math.ceil(n / horizon)))  # n = 0: a batch needs its keys
+        rollout = self.world_model.imagine(obs, policy, horizon, start=z0, restart=self.starts)
+        return _rows(rollout, n)
 
     def augment(self, real: Batch, policy: Policy, batch_size: int) -> Batch:
         """``real`` (≥ B − n rows) plus n imagined rows: a batch of ``batch_size`` (line 13)."""

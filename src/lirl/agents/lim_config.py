@@ -24,7 +24,10 @@ class LIMConfig:
     it defaults to ``horizon`` so the dynamics are trained over exactly the
     open-loop depth at which imagination uses them. ``start_pool`` real
     observations are encoded at each refresh; every imagined rollout starts
-    from one of them.
+    from one of them. ``train_every`` spaces the world model's training steps:
+    one per ``train_every`` SAC updates (Algorithm 1, line 17, has one per
+    update; 1 is that reading). The default is ours, chosen by measured
+    throughput (docs/paper-notes.md, docs/benchmarks.md).
     """
 
     # Paper §3.3.
@@ -46,6 +49,7 @@ class LIMConfig:
     sequence_length: int = 5
     sequence_batch: int = 16
     start_pool: int = 256
+    train_every: int = 1  # SAC updates per world-model step
 
     def __post_init__(self) -> None:
         for name in (
@@ -60,6 +64,7 @@ class LIMConfig:
             "sequence_length",
             "sequence_batch",
             "start_pool",
+            "train_every",
         ):
             _positive_int(f"lim.{name}", getattr(self, name))
         _unit("lim.imagined_share", self.imagined_share)

@@ -19,7 +19,9 @@ Algorithm 1, line by line, and where each line lives:
 15. adaptive n-step returns — :class:`~lirl.agents.mspl.AdaptiveNStep` as SAC's ``target_fn``.
 16. update Q_θ1, Q_θ2, V_ψ, π_φ, α — :meth:`lirl.agents.sac.SAC.update`, unchanged.
 17. update the world model — its ``train_step`` on a
-    :class:`~lirl.agents.replay.SequenceSampler` draw taken with the batch.
+    :class:`~lirl.agents.replay.SequenceSampler` draw taken with the batch, on every
+    ``lim.train_every``-th SAC update (:meth:`LIRL.world_model_due`; 1: every update,
+    as Algorithm 1 has it).
 
 Each part is switched off by :class:`~lirl.agents.config.LirlConfig` (``maer``,
 ``lim``, ``mspl``); with all three off this is SAC, update for update.
@@ -140,7 +142,18 @@ class LIRL:
         return LirlSampler(self, rng)
 
     # -- learning (lines 15–17) ------------------------------------------------------------
+    def world_model_due(self) -> bool:
+        """Whether the next update trains the world model: every ``lim.train_every``-th.
+
+        Counted by SAC's own update count, which a checkpoint saves, so a resumed
+        run trains the world model on the updates it would have.
+        """
+        model = self.world_model
+        return model is not None and self.sac.updates % model.config.train_every == 0
+
     def update(self, batch: Batch) -> dict[str, float]:
+        """SAC's update with MSPL's target; then a world-model step if the batch brought
+        its sequences (the sampler draws them when :meth:`world_model_due`)."""
         metrics = self.sac.update(batch, self.mspl)
         if self.mspl is not None:
             metrics.update(self.mspl.stats)
@@ -211,9 +224,10 @@ class LirlSampler:
         )
         imagined = imagination.transitions(sac_policy(agent.sac), batch_size - real)
         batch = concat_batches(batch, imagined)
-        batch.sequences = self.sequences.sample(
-            buffer, lim.sequence_batch, lim.sequence_length, device
-        )
+        if agent.world_model_due():
+            batch.sequences = self.sequences.sample(
+                buffer, lim.sequence_batch, lim.sequence_length, device
+            )
         return batch
 
 

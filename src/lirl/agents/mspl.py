@@ -3,11 +3,12 @@
 For each real transition of a batch, with its :class:`~lirl.agents.windows.Window`
 of the L ≤ K steps that follow it in its own episode (K = 5, §4.2):
 
-1. b(s_{t+k}) for k = 0..K with the *target* encoder (o_{t+1}'s features are
-   the ones SAC already computed) and the bootstrap b of
+1. b(s_{t+k}) for k = 0..L with the *target* encoder and the bootstrap b of
    the configured SAC target (:data:`~lirl.agents.sac_targets.BOOTSTRAPS`):
    V in §3.4's formulas is the state value SAC's critic regresses towards, so
-   n = 1 gives exactly SAC's one-step target.
+   n = 1 gives exactly SAC's one-step target. One encoder pass covers the
+   window's distinct observations (:class:`~lirl.agents.windows.Window`), o_{t+1}'s
+   features are the ones SAC already computed, and one bootstrap pass covers both.
 2. G^(n) = Σ_{k<n} γ^k r_{t+k} + γ^n b(s_{t+n}) for n = 1..L (no bootstrap
    after a termination; n > L is not offered: returns stop at episode ends).
 3. δ^(n) = G^(n) − b(s_t).
@@ -29,7 +30,7 @@ import torch
 
 from lirl.agents.config import LirlConfig
 from lirl.agents.sac_targets import Bootstrap, TargetInputs
-from lirl.agents.windows import Window, flatten_steps
+from lirl.agents.windows import Window
 
 
 def n_step_returns(
@@ -70,28 +71,24 @@ class AdaptiveNStep:
         """A new experience in slot ``written[e]`` of each env starts with U = 0."""
         self.uncertainty[np.arange(len(written)), written] = 0.0
 
-    @staticmethod
-    def step_features(x: TargetInputs, window: Window) -> torch.Tensor:
-        """Target-encoder features of o_t … o_{t+K}, (B·(K + 1), F); o_{t+1}'s are SAC's own
-        ``next_features`` (one of the K + 1 encoder passes saved)."""
+    def step_values(self, x: TargetInputs, window: Window) -> torch.Tensor:
+        """b(s_t) … b(s_{t+K}), (B, K + 1), from one target-encoder pass over the window's
+        distinct observations and one bootstrap pass; o_{t+1}'s features are SAC's own
+        ``next_features``. Past L each row holds its b(s_{t+1}), which no return reads."""
         assert x.target_encoder is not None
-        rows, horizon = len(window), window.horizon
-        others = [0, *range(2, horizon + 1)]
-        obs = window.obs
-        picked = (
-            {k: v[:, others] for k, v in obs.items()} if isinstance(obs, dict) else obs[:, others]
-        )
-        encoded = x.target_encoder(flatten_steps(picked)).view(rows, horizon, -1)
-        nxt = x.next_features[:rows, None]
-        return torch.cat([encoded[:, :1], nxt, encoded[:, 1:]], dim=1).flatten(0, 1)
+        rows = len(window)
+        encoded = x.target_encoder(window.obs)
+        values = self.bootstrap(x, torch.cat([encoded, x.next_features[:rows]]))
+        own_next = len(encoded) + torch.arange(rows, device=values.device)
+        return values[torch.where(window.index >= 0, window.index, own_next[:, None])]
 
     @torch.no_grad()
     def __call__(self, x: TargetInputs) -> torch.Tensor:
         window = x.batch.window
         if window is None or x.target_encoder is None:
             raise ValueError("MSPL needs the batch's window and the target encoder")
-        rows, horizon = len(window), window.horizon
-        values = self.bootstrap(x, self.step_features(x, window)).view(rows, horizon + 1)
+        rows = len(window)
+        values = self.step_values(x, window)
         returns = n_step_returns(window.reward, window.terminated, values[:, 1:], x.gamma)
         delta = returns - values[:, :1]
         env, slot = x.batch.env_index[:rows], x.batch.slot[:rows]

@@ -24,13 +24,20 @@ from lirl.agents.replay import ReplayBuffer
 class Window:
     """Up to ``horizon`` real steps after each of B sampled transitions.
 
-    ``obs`` holds o_t … o_{t+K}, shape (B, K + 1, …); ``action``, ``reward`` and
-    ``terminated`` the K steps from o_t on; ``length`` (1 ≤ L ≤ K) how many of
-    them belong to the transition's own episode and are still stored. Entries
-    past ``length`` are whatever the ring holds there: mask them, never use them.
+    ``action``, ``reward`` and ``terminated`` hold the K steps from o_t on;
+    ``length`` (1 ≤ L ≤ K) how many of them belong to the transition's own
+    episode and are still stored. Entries past ``length`` are whatever the ring
+    holds there: mask them, never use them.
+
+    ``obs`` holds each distinct observation of o_t, o_{t+2} … o_{t+L} over all B
+    rows once, shape (U, …), and ``index`` (B, K + 1) names the row of ``obs``
+    that is o_{t+k}. It is −1 for o_{t+1} (the batch's own ``next_obs``, which
+    SAC encodes anyway) and past L (never needed), so an n-step estimator encodes
+    no observation twice and none it cannot use.
     """
 
-    obs: Observation
+    obs: Observation  # (U, ...)
+    index: torch.Tensor  # (B, K + 1) int64, −1 where o_{t+k} is not in obs
     action: torch.Tensor  # (B, K, A)
     reward: torch.Tensor  # (B, K)
     terminated: torch.Tensor  # (B, K), 1.0 where o_{t+k+1} is terminal
@@ -63,24 +70,25 @@ def gather_window(
             f"a window of {horizon} steps needs more than {buffer.slots} slots per env"
         )
     slots = (slot[:, None] + np.arange(horizon + 1)) % buffer.slots
-    rows = env[:, None]
-    steps = (rows, slots[:, :horizon])
+    steps = (env[:, None], slots[:, :horizon])
+    length = window_lengths(buffer, env, slot, horizon)
+    k = np.arange(horizon + 1)
+    needed = (k == 0) | ((k >= 2) & (k <= length[:, None]))
+    # One key per stored observation; np.unique gives each once and every row its place.
+    keys, where = np.unique((env[:, None] * buffer.slots + slots)[needed], return_inverse=True)
+    index = np.full(slots.shape, -1, dtype=np.int64)
+    index[needed] = where
 
     def tensor(array: np.ndarray) -> torch.Tensor:
         return torch.from_numpy(np.ascontiguousarray(array)).to(device)
 
-    obs = {k: tensor(v[rows, slots]) for k, v in buffer.obs.items()}
+    stored = (keys // buffer.slots, keys % buffer.slots)
+    obs = {name: tensor(v[stored]) for name, v in buffer.obs.items()}
     return Window(
         obs=obs if buffer.is_dict else obs[""],
+        index=tensor(index),
         action=tensor(buffer.action[steps]),
         reward=tensor(buffer.reward[steps]),
         terminated=tensor(buffer.terminated[steps].astype(np.float32)),
-        length=tensor(window_lengths(buffer, env, slot, horizon).astype(np.int64)),
+        length=tensor(length.astype(np.int64)),
     )
-
-
-def flatten_steps(obs: Observation) -> Observation:
-    """(B, T, …) observations → (B·T, …), for one encoder pass over every step."""
-    if isinstance(obs, dict):
-        return {k: v.flatten(0, 1) for k, v in obs.items()}
-    return obs.flatten(0, 1)

@@ -24,10 +24,11 @@ plus the reward (squared error) and termination (cross-entropy) losses.
 Interface the agents use (LIRL and ``mb-i``):
 
 - ``train_step(sequences) -> dict[str, float]``;
-- ``imagine(obs, policy, horizon, start=None) -> Batch``: rollouts of ``horizon`` steps
-  from real observations; o_0 is the real observation, o_1.. are decoded (maps
-  quantised to uint8, as the buffer holds them), rewards and ``terminated`` come
-  from the heads; steps after a predicted termination are dropped, and every
+- ``imagine(obs, policy, horizon, start=None, restart=None) -> Batch``: rollouts of
+  ``horizon`` steps from real observations; o_0 is the real observation, o_1.. are
+  decoded (maps quantised to uint8, as the buffer holds them), rewards and
+  ``terminated`` come from the heads; after a predicted termination a row starts
+  afresh from ``restart`` (or, without one, its later steps are dropped), and every
   imagined row has ``env_index == slot == -1`` (:data:`IMAGINED`);
 - ``uncertainty(obs) -> Tensor (B,)``: the posterior's mean variance, one scalar per
   observation — the "uncertainty estimate from the world model" §3.1 puts in the state
@@ -55,6 +56,8 @@ from lirl.agents.replay import Batch, SequenceBatch
 
 IMAGINED = -1  # env_index and slot of an imagined transition: it lives in no replay slot
 Policy = Callable[[Observation], torch.Tensor]  # observations → actions in [−1, 1]
+# count → that many fresh starts: real observations o_0 and their z_0
+Restart = Callable[[int], tuple[dict[str, torch.Tensor], torch.Tensor]]
 
 
 class MapLidarDecoder(nn.Module):
@@ -263,11 +266,15 @@ class WorldModel:
         policy: Policy,
         horizon: int,
         start: torch.Tensor | None = None,
+        restart: Restart | None = None,
     ) -> Batch:
         """Imagined transitions from real ``obs``, acting with ``policy`` (module doc).
 
         ``start`` is z_0 when the caller holds latents refreshed every τ_update steps
         (:class:`lirl.agents.imagination.Imagination`); otherwise z_0 ~ q_φ(z | obs).
+        With ``restart``, a row predicted terminal begins a new rollout from a fresh
+        start at its next step (as a vector env resets), so all B · ``horizon`` steps
+        are transitions of one batched rollout; without it, its later steps are dropped.
         """
         assert isinstance(obs, dict)
         z = self.posterior(obs).sample() if start is None else start
@@ -275,7 +282,7 @@ class WorldModel:
         current: dict[str, torch.Tensor] = dict(obs)
         alive = torch.ones(z.shape[0], dtype=torch.bool, device=z.device)
         steps: dict[str, list[Any]] = {k: [] for k in ("obs", "a", "r", "next", "done", "keep")}
-        for _ in range(horizon):
+        for step in range(horizon):
             action = policy(current)
             h, prior = self.transition(z, action, h)
             z = prior.sample()
@@ -284,8 +291,14 @@ class WorldModel:
             done = done_logit > 0
             for key, value in zip(steps, (current, action, reward, nxt, done, alive), strict=True):
                 steps[key].append(value)
-            alive = alive & ~done
             current = nxt
+            if restart is None:
+                alive = alive & ~done
+            elif step + 1 < horizon and bool(done.any()):
+                fresh_obs, fresh_z = restart(int(done.sum()))
+                current = {k: v.index_put((done,), fresh_obs[k]) for k, v in nxt.items()}
+                z = z.index_put((done,), fresh_z)
+                h = h.index_put((done,), self.initial_state(fresh_z))
         keep = torch.cat(steps["keep"])
 
         def rows(key: str) -> torch.Tensor:
