@@ -6,19 +6,25 @@ so priorities and memory are real), then times, as medians over ``--repeats``:
 * SAC: uniform batch assembly, and one update;
 * LIRL without LIM (MAER + MSPL): batch
   assembly (P(i) draw, gather, K-step windows), the MSPL target alone
-  (K + 1 target-encoder passes and bootstraps), the memory read alone, and one
-  whole update;
-* LIRL with LIM: batch assembly (with imagination), the world-model step, one update.
+  (one target-encoder pass over the windows' distinct observations and one
+  bootstrap pass), the memory read alone, and one whole update;
+* LIRL with LIM: batch assembly (with imagination), imagination alone, the
+  world-model step alone, one update with and one without the world-model step,
+  and their mean at ``lim.train_every`` (one world-model step per k updates).
 
-Same encoder, batch size and thread count for both.
+Same encoder, batch size and thread count for both. ``--clock cpu`` times this
+process's CPU seconds, which a machine loaded by other jobs inflates less than
+wall time.
 
-    python benchmarks/lirl_update_profile.py --steps 3000 --batch 128 --repeats 30
+    python benchmarks/lirl_update_profile.py --steps 3000 --batch 128 --repeats 30 --clock cpu
 """
 
 from __future__ import annotations
 
 import argparse
+import time
 from collections.abc import Callable
+from dataclasses import replace
 
 import gymnasium as gym
 import numpy as np
@@ -27,6 +33,7 @@ from timing import median_seconds
 
 import lirl  # noqa: F401
 from lirl.agents.config import LirlConfig, SACConfig
+from lirl.agents.imagination import imagined_count, sac_policy
 from lirl.agents.lim_config import LIMConfig
 from lirl.agents.lirl import LIRL
 from lirl.agents.replay import ReplayBuffer, UniformSampler
@@ -41,6 +48,8 @@ def main() -> None:
     parser.add_argument("--batch", type=int, default=128)
     parser.add_argument("--repeats", type=int, default=30)
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--clock", choices=("wall", "cpu"), default="wall")
+    parser.add_argument("--train-every", type=int, default=LIMConfig().train_every)
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
@@ -49,7 +58,7 @@ def main() -> None:
     sac_config = SACConfig(batch_size=args.batch)
     space = env.observation_space
     agent = LIRL(space, 2, LirlConfig(lim=False), sac_config, capacity=10_000)
-    model = WorldModel(space, 2, LIMConfig())
+    model = WorldModel(space, 2, LIMConfig(train_every=args.train_every))
     full = LIRL(space, 2, LirlConfig(), sac_config, capacity=10_000, world_model=model)
     sac = SAC(env.observation_space, 2, sac_config)
     buffer = ReplayBuffer(env.observation_space, 2, 10_000, 1)
@@ -76,9 +85,19 @@ def main() -> None:
     sampler = agent.make_sampler(np.random.default_rng(1))
     full_sampler = full.make_sampler(np.random.default_rng(1))
     full_batch = full_sampler.sample(buffer, args.batch, device)
+    while full_batch.sequences is None:  # the profile times the world-model step too
+        full.sac.updates += 1
+        full_batch = full_sampler.sample(buffer, args.batch, device)
+    no_model_step = replace(full_batch, sequences=None)
     plain = uniform.sample(buffer, args.batch, device)
     batch = sampler.sample(buffer, args.batch, device)
+    assert batch.window is not None
+    distinct = len(batch.window.reward) * batch.window.horizon
+    print(f"MSPL encodes {_rows(batch.window.obs)} distinct of {distinct} window observations")
     s = agent.sac
+    imagination = full.imagination
+    assert imagination is not None
+    n_imagined = imagined_count(args.batch, model.config.imagined_share)
 
     def mspl_target() -> None:
         with torch.no_grad():
@@ -106,15 +125,30 @@ def main() -> None:
             "LIRL + LIM batch assembly (+ imagined rows, sequences)",
             lambda: full_sampler.sample(buffer, args.batch, device),
         ),
+        (
+            f"LIRL + LIM: imagination alone ({n_imagined} rows, one rollout)",
+            lambda: imagination.transitions(sac_policy(full.sac), n_imagined),
+        ),
         ("LIRL + LIM: world-model step alone", lambda: model.train_step(full_batch.sequences)),
         (
             "LIRL + LIM update (+ z_t, u_t in s_t, world-model step)",
             lambda: full.update(full_batch),
         ),
+        ("LIRL + LIM update without the world-model step", lambda: full.update(no_model_step)),
     ]
-    rows = [(name, 1e3 * median_seconds(fn, args.repeats)) for name, fn in timed]
+    clock = time.process_time if args.clock == "cpu" else time.perf_counter
+    rows = [(name, 1e3 * median_seconds(fn, args.repeats, clock=clock)) for name, fn in timed]
+    k = args.train_every
+    with_step, without = rows[-2][1], rows[-1][1]
+    mean = (with_step + (k - 1) * without) / k
+    rows.append((f"LIRL + LIM update, mean at train_every = {k}", mean))
+    print(f"median {args.clock} ms per call")
     for name, ms in rows:
-        print(f"{name:50s} {ms:8.2f} ms")
+        print(f"{name:58s} {ms:8.2f} ms")
+
+
+def _rows(obs: object) -> int:
+    return len(obs["maps"]) if isinstance(obs, dict) else len(obs)  # type: ignore[arg-type]
 
 
 if __name__ == "__main__":

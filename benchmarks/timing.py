@@ -7,14 +7,23 @@ import time
 from collections.abc import Callable
 
 
-def median_seconds(fn: Callable[[], object], repeats: int, warmup: int = 1) -> float:
+def median_seconds(
+    fn: Callable[[], object],
+    repeats: int,
+    warmup: int = 1,
+    clock: Callable[[], float] = time.perf_counter,
+) -> float:
     """Median seconds of ``repeats`` calls of ``fn`` after ``warmup`` untimed ones
-    (the first call pays for JIT compilation and allocator growth)."""
+    (the first call pays for JIT compilation and allocator growth).
+
+    ``clock=time.process_time`` counts this process's CPU seconds instead of wall
+    time: on a machine shared with other jobs it leaves out the time spent waiting
+    for a core (single-threaded work only; it sums every thread's time)."""
     for _ in range(warmup):
         fn()
     times = []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = clock()
         fn()
-        times.append(time.perf_counter() - start)
+        times.append(clock() - start)
     return statistics.median(times)

@@ -11,7 +11,7 @@ import torch
 
 from lirl.agents.config import EncoderConfig, LirlConfig, RunConfig, SACConfig
 from lirl.agents.controller import load_policy_controller
-from lirl.agents.encoder import MapLidarEncoder
+from lirl.agents.encoder import MapLidarEncoder, scale_maps
 from lirl.agents.lim_config import LIMConfig
 from lirl.agents.lirl import LIRL
 from lirl.agents.replay import ReplayBuffer, UniformSampler
@@ -97,15 +97,17 @@ def test_the_world_model_trains_on_every_train_every_th_update(
     agent = LIRL(MAP_SPACE, 2, LirlConfig(), SMALL, n_envs=1, capacity=100, world_model=model)
     buffer = filled_buffer(agent)
     sampler = agent.make_sampler(np.random.default_rng(0))
-    seen = []
+    seen, logged = [], []
     for update in range(7):
         batch = sampler.sample(buffer, 16, torch.device("cpu"))
         before = model.updates
         metrics = agent.update(batch)
-        assert (batch.sequences is not None) == (model.updates > before) == ("wm/kl" in metrics)
+        assert (batch.sequences is not None) == (model.updates > before)
         if model.updates > before:
             seen.append(update)
+        logged.append(metrics["wm/kl"])  # every update reports the latest world-model step
     assert seen == trained_at  # train_every = 1: one world-model step per update, as before
+    assert len(set(logged)) == len(trained_at)
 
 
 @pytest.mark.parametrize(
@@ -234,6 +236,19 @@ def test_the_state_holds_the_posterior_mean_and_the_world_models_uncertainty() -
         state = agent.sac.encoder(obs)
     assert torch.allclose(state[:, -4:-1], model.posterior(obs).mean)
     assert torch.allclose(state[:, -1], model.uncertainty(obs))
+
+
+def test_maps_scaled_once_give_the_features_the_bytes_give() -> None:
+    g = torch.Generator().manual_seed(0)
+    maps = torch.randint(0, 256, (5, 12, 16, 16), dtype=torch.uint8, generator=g)
+    obs = {"maps": maps, "lidar": torch.rand(5, 8, generator=g)}
+    scaled = scale_maps(maps)
+    assert torch.equal(scaled, maps.float().mul_(1.0 / 255.0))
+    assert scaled.is_contiguous(memory_format=torch.channels_last)
+    assert scale_maps(scaled) is scaled
+    base = MapLidarEncoder((12, 16, 16), 8, EncoderConfig())
+    with torch.no_grad():
+        assert torch.equal(base(obs), base({**obs, "maps": scaled}))
 
 
 def test_a_resume_refuses_a_component_flag_that_would_change_the_saved_agent(

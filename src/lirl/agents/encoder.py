@@ -90,10 +90,22 @@ class MapLidarEncoder(nn.Module):
         self.conv_flops_per_sample = _conv_flops(self.cnn, height)
 
     def forward(self, obs: Observation) -> torch.Tensor:
+        """Features of ``obs``; its maps as uint8 bytes, or as :func:`scale_maps` made them
+        (float, so an encoder pair reading one batch converts it once)."""
         assert isinstance(obs, dict)
-        maps = obs["maps"].float().mul_(1.0 / 255.0)
-        maps = maps.contiguous(memory_format=torch.channels_last)
+        maps = scale_maps(obs["maps"])
         return self.fuse(torch.cat([self.cnn(maps), self.lidar(obs["lidar"].float())], dim=1))
+
+
+def scale_maps(maps: torch.Tensor) -> torch.Tensor:
+    """uint8 maps → float in [0, 1], channels-last: the convolutions' input. Float maps
+    are taken as already scaled (this function's output) and pass unchanged.
+
+    Reordered while still bytes, then widened (the float keeps the layout): one
+    float-sized pass fewer than widening first, the same values."""
+    if maps.dtype != torch.uint8:
+        return maps
+    return maps.contiguous(memory_format=torch.channels_last).float().mul_(1.0 / 255.0)
 
 
 def _conv_flops(cnn: nn.Sequential, side: int) -> int:

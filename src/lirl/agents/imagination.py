@@ -9,8 +9,8 @@
    (the policy is the agent's own, observation in, action out), and keeps ``n``.
    A trajectory the termination head ends is followed, in the same row of the same
    batched rollout, by a new one from a fresh start, so one rollout always yields
-   the ⌈n / T⌉ · T ≥ n transitions (re-rolling the missing rows cost up to five
-   rollouts of a few rows each with an untrained head; docs/benchmarks.md).
+   ⌈n / T⌉ · T ≥ n transitions (re-rolling the rows a termination cut took up to
+   five rollouts of a few rows each with an untrained head; docs/benchmarks.md).
 3. :func:`mix_batches` makes a training batch of which exactly
    :func:`imagined_count` (= round(γ_im · B), γ_im = 0.3) rows are imagined.
 

@@ -49,7 +49,9 @@ class LIMConfig:
     sequence_length: int = 5
     sequence_batch: int = 16
     start_pool: int = 256
-    train_every: int = 1  # SAC updates per world-model step
+    # SAC updates per world-model step; 4 chosen by measured env steps/s (docs/benchmarks.md,
+    # "LIRL speed"); Algorithm 1 has 1 (docs/paper-notes.md).
+    train_every: int = 4
 
     def __post_init__(self) -> None:
         for name in (

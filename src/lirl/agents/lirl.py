@@ -88,6 +88,7 @@ class LIRL:
             None if world_model is None else Imagination(world_model, np.random.default_rng(0))
         )
         self.env_steps = 0  # τ_update counts env steps
+        self.world_model_metrics: dict[str, float] = {}  # of the latest world-model step
         base = make_encoder(observation_space, encoder_config or EncoderConfig())
         self.memory: AttentionMemory | None = None
         self.writer: MemoryWriter | None = None
@@ -153,12 +154,16 @@ class LIRL:
 
     def update(self, batch: Batch) -> dict[str, float]:
         """SAC's update with MSPL's target; then a world-model step if the batch brought
-        its sequences (the sampler draws them when :meth:`world_model_due`)."""
+        its sequences (the sampler draws them when :meth:`world_model_due`).
+
+        The ``wm/*`` metrics are the latest world-model step's, so a log that samples
+        every N-th update shows them whichever updates train the world model."""
         metrics = self.sac.update(batch, self.mspl)
         if self.mspl is not None:
             metrics.update(self.mspl.stats)
         if self.world_model is not None and batch.sequences is not None:
-            metrics.update(self.world_model.train_step(batch.sequences))
+            self.world_model_metrics = self.world_model.train_step(batch.sequences)
+        metrics.update(self.world_model_metrics)
         return metrics
 
     # -- state -----------------------------------------------------------------------------

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any, Generic, TypeVar, cast
 import torch
 from torch import nn
 
-from lirl.agents.encoder import Observation
+from lirl.agents.encoder import Observation, scale_maps
 from lirl.agents.memory import AttentionMemory
 
 if TYPE_CHECKING:
@@ -64,11 +64,14 @@ class AugmentedEncoder(nn.Module):
             self.feature_dim += int(world_model.config.latent_dim) + 1
 
     def forward(self, obs: Observation) -> torch.Tensor:
+        model = self.world_model.value
+        if model is not None:
+            assert isinstance(obs, dict)  # the world model reads maps
+            obs = {**obs, "maps": scale_maps(obs["maps"])}  # once for both encoders
         features = self.base(obs)
         parts = [features]
         if self.memory is not None:
             parts.append(self.memory(features))
-        model = self.world_model.value
         if model is not None:
             with torch.no_grad():
                 # One encoder pass for both: u_t is WorldModel.uncertainty, the posterior's
