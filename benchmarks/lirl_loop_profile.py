@@ -1,0 +1,92 @@
+"""Where LIRL's time goes inside the real training loop, in CPU seconds (issue 8, "Speed").
+
+Runs the loop ``lirl bench train`` runs (:func:`lirl.agents.training.learn` on a
+:func:`~lirl.bench.train_speed.bench_config`) with the agent's parts wrapped by
+timers, and prints each part's CPU milliseconds per update, inclusive (a part
+includes the parts it calls: the MSPL target is inside the SAC update, the
+world-model posterior inside every encoder pass). Unlike
+``benchmarks/lirl_update_profile.py`` the world model here is the one the run
+trains, so imagination sees its learned termination head, and the replay is
+the run's own. CPU time, not wall time: the machine is shared, and a process
+waiting for a core is not working.
+
+    python benchmarks/lirl_loop_profile.py --agent lirl --scenario office \\
+        --seconds 45 --learning-starts 300 [--train-every K]
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from collections import Counter, defaultdict
+from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from lirl.agents import imagination, mspl, replay, sac, state_encoder, world_model
+from lirl.agents import lirl as lirl_agent
+from lirl.agents.lim_config import LIMConfig
+from lirl.agents.training import build_run, learn
+from lirl.bench.train_speed import bench_config
+from lirl.commands.train import add_run_arguments, build_config
+
+PARTS: list[tuple[Any, str, str]] = [
+    (sac.SAC, "update", "SAC update (with the MSPL target inside)"),
+    (lirl_agent.LIRL, "update", "LIRL update (SAC update + world-model step)"),
+    (mspl.AdaptiveNStep, "__call__", "MSPL target"),
+    (world_model.WorldModel, "train_step", "world-model step"),
+    (lirl_agent.LirlSampler, "sample", "LIRL batch assembly"),
+    (imagination.Imagination, "transitions", "imagination"),
+    (imagination.Imagination, "refresh", "imagination start refresh"),
+    (replay.SequenceSampler, "sample", "world-model sequences"),
+    (state_encoder.AugmentedEncoder, "forward", "augmented encoder passes"),
+    (world_model.WorldModel, "posterior", "world-model posterior passes"),
+    (lirl_agent.LIRL, "act", "acting"),
+]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    add_run_arguments(parser)
+    parser.add_argument("--seconds", type=float, default=45.0)
+    parser.add_argument("--train-every", type=int, help="lim.train_every (default: LIMConfig's)")
+    args = parser.parse_args()
+    spent: defaultdict[str, float] = defaultdict(float)
+    calls: Counter[str] = Counter()
+    for owner, name, label in PARTS:
+        setattr(owner, name, _timed(getattr(owner, name), label, spent, calls))
+    config = bench_config(build_config(args), args.seconds)
+    if args.train_every is not None:
+        config = replace(config, lim=LIMConfig(train_every=args.train_every))
+    with tempfile.TemporaryDirectory(prefix="lirl-profile-") as scratch:
+        run = build_run(config, Path(scratch))
+        learn(run)
+    updates = calls["SAC update (with the MSPL target inside)"]
+    loop = time.process_time() - spent["first update starts"]
+    print(f"{config.agent}: {updates} updates, {run.state.step} env steps")
+    print(f"{'loop CPU ms per update after the first':48s} {1e3 * loop / updates:8.1f}")
+    for _, _, label in PARTS:
+        if calls[label]:
+            per = 1e3 * spent[label] / updates
+            print(f"{label:48s} {per:8.1f}   ({calls[label]} calls)")
+
+
+def _timed(
+    fn: Callable[..., Any], label: str, spent: defaultdict[str, float], calls: Counter[str]
+) -> Callable[..., Any]:
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        if label.startswith("SAC update") and "first update starts" not in spent:
+            spent["first update starts"] = time.process_time()
+        start = time.process_time()
+        out = fn(*args, **kwargs)
+        spent[label] += time.process_time() - start
+        calls[label] += 1
+        return out
+
+    return wrapper
+
+
+if __name__ == "__main__":
+    main()
