@@ -262,3 +262,15 @@ def test_a_resume_refuses_a_component_flag_that_would_change_the_saved_agent(
     assert main(["train", "--resume", str(out), "--no-mspl", "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert "--no-mspl" in err and err.count("\n") == 1
+
+
+def test_a_lirl_run_stores_its_world_model_settings_and_an_older_run_keeps_its_schedule() -> None:
+    from lirl.agents.config import config_from_dict, config_to_dict
+    from lirl.agents.lim_config import LIMConfig
+
+    config = RunConfig(agent="lirl")
+    assert config.lim == LIMConfig()  # saved in full, not as "the defaults of the day"
+    older = config_to_dict(config)
+    older["lim"] = None  # a config.json written before the LIM settings were stored
+    restored = config_from_dict(older).lim
+    assert restored is not None and restored.train_every == 1

@@ -319,7 +319,7 @@ class RunConfig:
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
     lirl: LirlConfig = field(default_factory=LirlConfig)
-    lim: LIMConfig | None = None  # the world model of lirl / mb-i; None: LIMConfig()
+    lim: LIMConfig | None = None  # the world model of lirl / mb-i (filled in for them)
     curriculum: CurriculumConfig | None = None  # training worlds; evaluation stays on env_id
     prior_data: PriorDataConfig | None = None  # planner episodes mixed into every batch
     warm_start: DaggerConfig | None = None  # DAgger-trained actor before the SAC loop
@@ -328,6 +328,11 @@ class RunConfig:
         _require(
             self.agent in AGENT_NAMES, f"agent must be one of {'|'.join(AGENT_NAMES)}: {self.agent}"
         )
+        if self.agent in LIRL_AGENTS and self.lim is None:
+            from lirl.agents.lim_config import LIMConfig  # it imports this module
+
+            # Saved in full, so a later change of LIMConfig's defaults cannot change the run.
+            object.__setattr__(self, "lim", LIMConfig())
         if self.agent == "mb-i":
             _require(
                 self.lirl.lim and not self.lirl.maer and not self.lirl.mspl,
@@ -482,6 +487,9 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
         top["prior_data"] = _build(PriorDataConfig, dict(top["prior_data"]))
     if top.get("warm_start") is not None:
         top["warm_start"] = _build(DaggerConfig, dict(top["warm_start"]))
+    if top.get("lim") is None and top.get("agent") in LIRL_AGENTS:
+        # Runs saved before the LIM settings were stored trained the world model every update.
+        top["lim"] = {"train_every": 1}
     if top.get("lim") is not None:
         from lirl.agents.lim_config import LIMConfig  # it imports this module
 
