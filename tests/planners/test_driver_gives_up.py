@@ -94,7 +94,7 @@ def test_a_route_sealed_only_by_collision_marks_is_planned_without_them(
     walled_config: EnvConfig,
 ) -> None:
     """Bump marks ahead and behind (a narrow passage) must not leave the robot with no
-    route anywhere: the known map forgets them, and keeps what the lidar saw."""
+    route anywhere: the known map's planner forgets them, and keeps what the lidar saw."""
     from lirl.world.env import CoverageEnv
 
     env = CoverageEnv(walled_config)
@@ -105,8 +105,7 @@ def test_a_route_sealed_only_by_collision_marks_is_planned_without_them(
     x, y = 1.5, 2.0
     for heading in np.linspace(0.0, 2 * np.pi, 16, endpoint=False):
         known.mark_bump((x, y, float(heading)), 1.0)  # sealed in on every side
-    assert known.plan((x, y), (2.5, 2.0)) is None
-    assert known.forget_bumps()
-    np.testing.assert_array_equal(known.blocked, lidar_only)
+    assert known.bumped and not known.segment_clear((x, y), (2.5, 2.0))
     assert known.plan((x, y), (2.5, 2.0)) is not None
+    np.testing.assert_array_equal(known.blocked, lidar_only)
     assert not known.forget_bumps()  # nothing left to forget

@@ -33,6 +33,7 @@ class BAStarPlanner:
         self.grid: CellGrid | None = None
         self.visited = np.zeros((0, 0), dtype=bool)
         self.cell: tuple[int, int] = (0, 0)
+        self._lost = False  # the last goal was given up: resume from the robot's cell
 
     def reset(self, known: KnownMap, pose: tuple[float, float, float]) -> None:
         cfg = known.world.config
@@ -40,6 +41,7 @@ class BAStarPlanner:
         self.grid = CellGrid(known, size, (pose[0], pose[1]))
         self.visited = np.zeros(self.grid.shape, dtype=bool)
         self.cell = self.grid.index_of(pose[0], pose[1])
+        self._lost = False
         self.visited[self.cell] = True
 
     def _open(self, i: int, j: int) -> bool:
@@ -75,6 +77,12 @@ class BAStarPlanner:
 
     def next_goal(self, pose: tuple[float, float, float]) -> tuple[float, float] | None:
         assert self.grid is not None
+        if self._lost:
+            # Go on from where the robot is, not from the cell it failed to reach: that one
+            # may lie beyond a wall, and a search from there found nothing (rl-cpp
+            # train_5_9: the pattern ended at 34 % with 6,918 open cells left).
+            self.cell = self.grid.index_of(pose[0], pose[1])
+            self._lost = False
         while True:
             nxt = self._boustrophedon_step()
             if nxt is None:
@@ -92,6 +100,7 @@ class BAStarPlanner:
     def unreachable(self, goal: tuple[float, float]) -> None:
         assert self.grid is not None
         self.grid.failed[self.cell] = True
+        self._lost = True
 
     def goal_obsolete(self, goal: tuple[float, float]) -> bool:
         return False

@@ -61,9 +61,11 @@ class DriverConfig:
     max_goal_tries: int = 50
     max_steps_per_goal: int = 2000
     # Steps without advancing along the route before a goal is given up.  A turn in place
-    # takes at most π / (ω_max·Δt) ≈ 5 steps; longer means a livelock (outdoor: thin
-    # obstacles that the lidar marks and clears by turns flip the route, so the robot turns
-    # back and forth; an unseen map edge: the robot backs off and drives in again).
+    # takes at most π / (ω_max·Δt) steps (4 at ω_max 2 rad/s, Δt 0.5 s); longer means a
+    # livelock (outdoor: thin obstacles that the lidar marks and clears by turns flip the
+    # route, so the robot turns back and forth; an unseen map edge: the robot backs off and
+    # drives in again).  A slower-turning robot gets at least two half-turns and four steps
+    # (:meth:`no_progress_bound`).
     max_no_progress_steps: int = 12
     # Collisions on the way to one goal before it is given up.  Three: the first two may be
     # tracking error against a known wall (the back-off and the bump memory clear them).
@@ -84,6 +86,17 @@ class DriverConfig:
                 f"must be positive, got {bounds}"
             )
 
+    def no_progress_bound(self, max_angular_speed: float, dt: float) -> int:
+        """Steps without progress allowed for a robot turning at ``max_angular_speed``.
+
+        A detour turns in place twice (away to the segment's start and back, up to π
+        each) before the route shortens again.  At the rl-cpp robot's 1 rad/s that alone
+        is 14 steps: a fixed 12 gave up goals in open space and the no-progress marks of
+        those give-ups walled the robot in (rl-cpp ``train_5_1``, Spiral-STC: 28.5 %).
+        """
+        half_turn = math.ceil(math.pi / (max_angular_speed * dt))
+        return max(self.max_no_progress_steps, 2 * half_turn + 4)
+
 
 class GoalDriver:
     """A :class:`lirl.evaluation.controllers.Controller` built from a goal source."""
@@ -98,6 +111,7 @@ class GoalDriver:
         self._bumps = 0
         self._blocked_replans = 0
         self._last_forward = 0.0
+        self._no_progress_bound = self.config.max_no_progress_steps
         self._reset_goal_watch()
         self.replans = 0
         self.given_up = 0  # goals abandoned after they were set (no route, bounds)
@@ -122,6 +136,9 @@ class GoalDriver:
             dt=cfg.episode.dt,
         )
         known = self.known
+        self._no_progress_bound = self.config.no_progress_bound(
+            cfg.robot.max_angular_speed, cfg.episode.dt
+        )
         self.follower.is_safe = known.segment_clear
         # The world checks the end of every sub-step of at most half a cell; checking the
         # arc as coarser chords let a pose a hair from a cell edge turn into it (warehouse).
@@ -172,7 +189,7 @@ class GoalDriver:
             self._watch_progress(pose)
             if (
                 self._goal_steps > self.config.max_steps_per_goal
-                or self._no_progress > self.config.max_no_progress_steps
+                or self._no_progress > self._no_progress_bound
             ):
                 if self._farthest is not None:
                     self.known.mark_bump(self._farthest, 1.0)  # where the route could not go on
@@ -265,9 +282,14 @@ class GoalDriver:
         self.follower.set_path(np.zeros((0, 2)))
 
     def _next_goal(self, pose: tuple[float, float, float]) -> None:
+        assert self.known is not None
         for _ in range(self.config.max_goal_tries):
             goal = self.source.next_goal(pose)
             if goal is None:
+                # The source's own search runs over the marked map too: marks around the
+                # robot sealed it into 18 cells (rl-cpp train_5_1, Spiral-STC: done at 28 %).
+                if self.known.forget_bumps():
+                    continue
                 self.done = True
                 return
             if math.hypot(goal[0] - pose[0], goal[1] - pose[1]) < 1e-6:
@@ -281,8 +303,6 @@ class GoalDriver:
     def _route_to(self, goal: tuple[float, float], pose: tuple[float, float, float]) -> bool:
         assert self.known is not None and self.follower is not None
         path = self.known.plan((pose[0], pose[1]), goal)
-        if path is None and self.known.forget_bumps():
-            path = self.known.plan((pose[0], pose[1]), goal)
         if path is None:
             return False
         self.follower.set_path(np.vstack([[pose[0], pose[1]], path]))

@@ -98,17 +98,18 @@ class FrontierPlanner:
         return -1
 
     def _amnesty(self) -> bool:
-        """Lift the blacklist and the collision marks when nothing else is left, once per
-        gain in coverage: a goal given up mid-route (issue 9's bounds) is often reachable
-        from where the robot is now, and a 1 m ban disc covers much of a small room
-        (frontier ended at 40.8 % of rl-cpp's ``train_1_4`` with every frontier banned)."""
+        """Lift the blacklist when nothing else is left, once per gain in coverage: a goal
+        given up mid-route (issue 9's bounds) is often reachable from where the robot is
+        now, and a 1 m ban disc covers much of a small room (frontier ended at 40.8 % of
+        rl-cpp's ``train_1_4`` with every frontier banned).  The collision marks are the
+        driver's to forget (:class:`lirl.planners.driver.GoalDriver` asks again without
+        them when no frontier is left)."""
         assert self.known is not None
         covered = int(self.known.world.covered_cells)
         if not self.banned.any() or covered <= self._covered_at_amnesty:
             return False
         self._covered_at_amnesty = covered
         self.banned[:] = 0
-        self.known.forget_bumps()
         return True
 
     def unreachable(self, goal: tuple[float, float]) -> None:

@@ -350,7 +350,9 @@ class KnownMap:
 
         Marks ahead of the robot in a narrow passage can seal it in with no route
         anywhere (BA* then gave up every goal and ended at 23 % of rl-cpp's
-        ``train_5_9``); a goal that cannot be routed is tried once more without them.
+        ``train_5_9``); a goal that cannot be routed is tried once more without them
+        (:meth:`plan`), and so is a goal source that has nothing left
+        (:class:`lirl.planners.driver.GoalDriver`).
         """
         if not self.bumped:
             return False
@@ -380,7 +382,20 @@ class KnownMap:
     def plan(
         self, start: tuple[float, float], goal: tuple[float, float], max_expansions: int = 2_000_000
     ) -> np.ndarray | None:
-        """Waypoints ([N, 2] metres, start excluded) from start to goal, or None if unreachable."""
+        """Waypoints ([N, 2] metres, start excluded) from start to goal, or None if unreachable.
+
+        A goal with no route is tried once more without the collision marks
+        (:meth:`forget_bumps`): marks ahead of the robot in a narrow passage can
+        seal it in, and every planner's routes must get that second chance.
+        """
+        path = self._plan(start, goal, max_expansions)
+        if path is None and self.forget_bumps():
+            path = self._plan(start, goal, max_expansions)
+        return path
+
+    def _plan(
+        self, start: tuple[float, float], goal: tuple[float, float], max_expansions: int
+    ) -> np.ndarray | None:
         if self.segment_clear(start, goal):
             return np.array([goal], dtype=np.float64)
         sr, sc = self.cell_of(*start)

@@ -185,18 +185,19 @@ class Phases:
             source.reset(known, pose)
 
     def next_goal(self, pose: tuple[float, float, float]) -> tuple[float, float] | None:
-        while self.phase < len(self.sources):
+        """The current source's goal; the last source is asked again at every call (the
+        driver asks once more after forgetting its collision marks)."""
+        while True:
             goal = self.sources[self.phase].next_goal(pose)
-            if goal is not None:
+            if goal is not None or self.phase == len(self.sources) - 1:
                 return goal
             self.phase += 1
-        return None
 
     def unreachable(self, goal: tuple[float, float]) -> None:
-        self.sources[min(self.phase, len(self.sources) - 1)].unreachable(goal)
+        self.sources[self.phase].unreachable(goal)
 
     def goal_obsolete(self, goal: tuple[float, float]) -> bool:
-        return self.sources[min(self.phase, len(self.sources) - 1)].goal_obsolete(goal)
+        return self.sources[self.phase].goal_obsolete(goal)
 
 
 class ClosingSweep:
