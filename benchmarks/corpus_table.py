@@ -7,16 +7,33 @@
 prints one Markdown row per result file (a planner over all maps): mean coverage, the
 maps where every episode reached 95 %, mean t95 ÷ bound over the episodes that reached
 it, collisions per minute (mean over episodes and the worst map), and how the episodes
-ended.  ``--per-map`` adds one row per map and file.
+ended.  ``--per-map`` adds one row per map and file, with the map's time cap as a multiple
+of its ideal t95 bound (a cap under the t95 ÷ bound a planner achieves cuts it off before
+95 %).  ``--csv DIR --tag T`` also writes each file's episodes to ``DIR/T_<file>.csv``
+(``docs/results/corpus/``).
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import math
 from pathlib import Path
 from typing import Any
+
+from lirl.world.config import EnvConfig
+
+CSV_COLUMNS = (
+    "map",
+    "seed",
+    "end",
+    "coverage",
+    "t95_min",
+    "t95_over_bound",
+    "collisions_per_min",
+    "steps",
+)
 
 
 def mean(values: list[float]) -> float:
@@ -47,8 +64,16 @@ def planner_row(result: dict[str, Any]) -> str:
     return "| " + " | ".join(cells) + " |"
 
 
+def cap_over_bound(env: dict[str, Any], reachable_area: float) -> float:
+    """The episode's time cap ÷ its ideal t95 bound 0.95·A ÷ (swath·v_max)."""
+    config = EnvConfig.from_dict(env)
+    cap = config.episode.max_time or config.scaled_time_cap(reachable_area)
+    return cap / (0.95 * config.ideal_time(reachable_area))
+
+
 def map_rows(result: dict[str, Any]) -> list[str]:
     rows = []
+    areas = {e["map"]: e["reachable_area_m2"] for e in result["episodes"]}
     for m in result["maps"]:
         s = m["summary"]
         ratio = s["t95_over_bound"]["mean"]
@@ -57,6 +82,7 @@ def map_rows(result: dict[str, Any]) -> list[str]:
             Path(m["map"]).name,
             f"{s['coverage']['mean']:.1f}",
             "—" if ratio is None else f"{ratio:.2f}",
+            f"{cap_over_bound(m['env'], areas[m['map']]):.2f}",
             f"{s['collisions_per_min']['mean']:.2f}",
             ends(m["end_reasons"]),
         ]
@@ -64,12 +90,25 @@ def map_rows(result: dict[str, Any]) -> list[str]:
     return rows
 
 
+def write_csv(result: dict[str, Any], path: Path) -> None:
+    with path.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(CSV_COLUMNS)
+        for e in result["episodes"]:
+            writer.writerow([Path(e["map"]).name, *(e[k] for k in CSV_COLUMNS[1:])])
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("results", nargs="+", type=Path, help="lirl eval --maps JSON files")
     parser.add_argument("--per-map", action="store_true", help="also one row per map")
+    parser.add_argument("--csv", type=Path, help="folder for one episodes CSV per file")
+    parser.add_argument("--tag", default="corpus", help="CSV name prefix (with --csv)")
     args = parser.parse_args()
     results = [json.loads(p.read_text()) for p in args.results]
+    if args.csv is not None:
+        for path, result in zip(args.results, results, strict=True):
+            write_csv(result, args.csv / f"{args.tag}_{path.stem}.csv")
     print(
         "| planner | coverage mode | mean coverage % | maps reaching 95 % | mean t95 / bound "
         "| collisions/min (mean) | collisions/min (worst map) | episode ends |"
@@ -79,8 +118,8 @@ def main() -> None:
         print(planner_row(result))
     if args.per_map:
         print()
-        print("| planner | map | coverage % | t95 / bound | collisions/min | end |")
-        print("|---|---|---|---|---|---|")
+        print("| planner | map | coverage % | t95 / bound | cap / bound | collisions/min | end |")
+        print("|---|---|---|---|---|---|---|")
         for result in results:
             print("\n".join(map_rows(result)))
 
