@@ -74,3 +74,51 @@ def test_ba_star_goes_on_from_the_robot_after_a_goal_is_given_up(room: Path) -> 
     planner.cell = far  # as if the goal had been a cell cut off from the robot
     planner.unreachable(goal)
     assert planner.next_goal(pose) is not None, "BA* ended with open cells next to the robot"
+
+
+class OneGoal:
+    """A goal source with a single goal."""
+
+    def __init__(self, goal: tuple[float, float]) -> None:
+        self.goal: tuple[float, float] | None = goal
+        self.given_up: list[tuple[float, float]] = []
+
+    def reset(self, known: KnownMap, pose: tuple[float, float, float]) -> None:
+        return None
+
+    def next_goal(self, pose: tuple[float, float, float]) -> tuple[float, float] | None:
+        goal, self.goal = self.goal, None
+        return goal
+
+    def unreachable(self, goal: tuple[float, float]) -> None:
+        self.given_up.append(goal)
+
+    def goal_obsolete(self, goal: tuple[float, float]) -> bool:
+        return False
+
+
+def test_a_follower_refusing_the_way_past_collision_marks_gets_it_without_them(
+    room: Path,
+) -> None:
+    """The route, planned from the cell's centre, clears the marks beside the robot; the
+    follower's chord from the pose does not.  The driver forgets the marks instead of giving
+    up the goal (and every next one in turn: BA* stalled at 48.8 % of ``train_5_16``)."""
+    config = EnvConfig.from_map_file(room, 0.05, start_pose=(0.5, 1.0, 0.0))
+    env = CoverageEnv(config)
+    obs, info = env.reset(seed=0)
+    source = OneGoal((2.0, 1.0))
+    driver = GoalDriver(source)
+    driver.reset(env)
+    known, follower = driver.known, driver.follower
+    assert known is not None and follower is not None
+    known.mark_bump((2.5, 1.8, 1.5), 1.0)  # a mark off the route
+    clear = known.segment_clear
+    # While there are marks, the follower finds every chord unsafe.
+    follower.is_safe = lambda a, b: not known.bumped and clear(a, b)
+    for _ in range(200):
+        obs, _, _, _, info = env.step(driver.act(obs, info))
+        if driver.goal is None:
+            break
+    assert not source.given_up, "the goal was given up over marks the route did not need"
+    x, y = env.unwrapped.world.pose[:2]
+    assert abs(x - 2.0) < 0.2 and abs(y - 1.0) < 0.2

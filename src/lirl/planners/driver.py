@@ -200,6 +200,11 @@ class GoalDriver:
                 self.replans += 1
                 # A route the follower keeps refusing without moving would stall the episode.
                 self._blocked_replans += int(self.follower.blocked)
+                if self._blocked_replans > 5 and self.known.forget_bumps():
+                    # What it refuses may be the marks beside the robot: the route from the
+                    # cell's centre clears them, the chord from the pose does not, and every
+                    # next goal was given up in turn (BA*, train_5_16: stalled at 48.8 %).
+                    self._blocked_replans = 0
                 if self._blocked_replans > 5 or not self._route_to(self.goal, pose):
                     self._blocked_replans = 0
                     self._give_up()
