@@ -9,7 +9,9 @@ from pathlib import Path
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("plot", help="figures from runs and evaluations")
     figures = parser.add_subparsers(dest="figure", required=True)
-    curve = figures.add_parser("curve", help="episode coverage against environment steps")
+    curve = figures.add_parser(
+        "curve", help="episode coverage against env steps or training wall-clock"
+    )
     curve.add_argument(
         "--run",
         action="append",

@@ -70,6 +70,7 @@ AXES = {"steps": "environment steps", "hours": "training wall-clock (hours)"}
 
 
 def x_values(curve: Curve, axis: str) -> NDArray[np.float64]:
+    """The curve's x coordinates on ``axis``; a run without wall-clock is refused, not zeroed."""
     if axis not in AXES:
         raise ValueError(f"x axis must be one of {sorted(AXES)}, got {axis!r}")
     values = curve.steps if axis == "steps" else curve.hours
