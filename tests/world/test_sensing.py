@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy import ndimage
 
 from lirl.world import kernels, reference
 from lirl.world.config import EnvConfig, RewardConfig
@@ -187,3 +188,27 @@ def test_maps_are_egocentric_with_the_heading_along_the_columns(
     assert behind.sum() == 0, wall_ahead
     # The wall runs across the heading: it fills many rows of one column band.
     assert (ahead.max(axis=1) > 0).sum() > size // 2
+
+
+def test_exploration_counts_what_a_drivable_pose_sees_not_a_pocket_behind_a_slit() -> None:
+    """A one-cell slit (narrower than the robot) into a pocket: only the fan seen through it
+    counts; the free cells off every sight line are not coverable, so not counted."""
+    from lirl.world.state import EIGHT_CONNECTED, feasible_centres, reachable_cells
+
+    cell, radius = 0.05, 0.15
+    obstacles = np.zeros((60, 90), dtype=bool)
+    obstacles[0, :] = obstacles[-1, :] = obstacles[:, 0] = obstacles[:, -1] = True
+    obstacles[:, 45:47] = True  # the wall between the room (left) and the pocket (right)
+    obstacles[30, 45:47] = False  # its slit, one cell wide
+    feasible = feasible_centres(obstacles, cell, radius).astype(bool)
+    labels, _ = ndimage.label(feasible, structure=EIGHT_CONNECTED)
+    room = labels == labels[30, 20]
+    assert not room[:, 45:].any()  # the robot cannot pass the slit
+    seen = reachable_cells(obstacles, room, cell, 10.0, line_of_sight=True).astype(bool)
+    pocket = ~obstacles[:, 47:-1]
+    counted = seen[:, 47:-1] & pocket
+    assert counted[30, :].all()  # straight through the slit: seen all the way
+    assert not counted[2, -3] and not counted[-3, -3]  # the far corners: off every sight line
+    assert 0.05 < counted.sum() / pocket.sum() < 0.6
+    mowing = reachable_cells(obstacles, room, cell, radius, line_of_sight=False)
+    assert not mowing[:, 47:].any()

@@ -295,6 +295,30 @@ def paint_visible(
 
 
 @njit(cache=True)
+def seen_from_cells(
+    truth: np.ndarray, rows: np.ndarray, cols: np.ndarray, sensing_range: float, cell: float
+) -> np.ndarray:
+    """[H, W] uint8: the cells the coverage sensor sees from some of the given cell centres.
+
+    The same rays as :func:`paint_visible` (one per 0.7 cell of arc at the range),
+    so a cell counted here is one a robot standing there can paint.
+    """
+    seen = np.zeros(truth.shape, dtype=np.uint8)
+    flat = seen.reshape(-1)
+    rays = int(math.ceil(2.0 * math.pi * sensing_range / (0.7 * cell)))
+    passed = np.zeros(2 * int(sensing_range / cell) + 4, dtype=np.int64)
+    for k in range(rows.shape[0]):
+        x, y = (cols[k] + 0.5) * cell, (rows[k] + 0.5) * cell
+        for b in range(rays):
+            _, _, _, n = cast_ray(
+                truth, x, y, 2.0 * math.pi * b / rays, sensing_range, cell, passed
+            )
+            for m in range(n):
+                flat[passed[m]] = 1
+    return seen
+
+
+@njit(cache=True)
 def is_frontier(covered: np.ndarray, known_obstacle: np.ndarray, i: int, j: int) -> bool:
     """A frontier cell is uncovered, not a known obstacle, and 4-adjacent to a covered cell."""
     if covered[i, j] != 0 or known_obstacle[i, j] != 0:

@@ -45,7 +45,6 @@ def feasible_centres(obstacles: NDArray[np.bool_], cell: float, radius: float) -
 def reachable_cells(
     obstacles: NDArray[np.bool_],
     component: NDArray[np.bool_],
-    start_cell: tuple[int, int],
     cell: float,
     reach: float,
     line_of_sight: bool,
@@ -53,19 +52,27 @@ def reachable_cells(
     """Free cells within ``reach`` − cell/2 of a cell of ``component``, the robot's drivable region.
 
     Mowing: ``reach`` is the tool radius. Exploration: the sensing range,
-    restricted to the free region connected to the start (the sensor cannot
-    see through walls into sealed rooms). The half-cell tolerance makes every
-    counted cell paintable from anywhere within half a cell of a drivable
-    cell's centre: without it, a tool radius that is a whole number of cells
-    (office: 0.6 m = 6 cells) counts the cells at exactly that distance, which
-    only a robot standing exactly on a cell centre ever paints — 3.4 % of the
-    office's floor, which made its 99 % goal unattainable.
+    restricted to what the sensor sees from some pose of the region — not
+    every free cell connected to it: a gap narrower than the robot can lead
+    to rooms no drivable pose sees into (rl-cpp ``train_5_9``: 13 % of its
+    floor, which made 95 % unattainable). The sight lines leave the region
+    through its boundary, so casting from the boundary cells finds them all.
+    The half-cell tolerance makes every counted cell paintable from anywhere
+    within half a cell of a drivable cell's centre: without it, a tool radius
+    that is a whole number of cells (office: 0.6 m = 6 cells) counts the cells
+    at exactly that distance, which only a robot standing exactly on a cell
+    centre ever paints — 3.4 % of the office's floor, which made its 99 % goal
+    unattainable.
     """
     distance = ndimage.distance_transform_edt(~component) * cell
     reachable = (distance <= reach - 0.5 * cell) & ~obstacles
     if line_of_sight:
-        free_labels, _ = ndimage.label(~obstacles, structure=EIGHT_CONNECTED)
-        reachable &= free_labels == free_labels[start_cell]
+        boundary = component & ~ndimage.binary_erosion(component, structure=EIGHT_CONNECTED)
+        rows, cols = np.nonzero(boundary)
+        seen = kernels.seen_from_cells(
+            obstacles.astype(np.uint8), rows.astype(np.int64), cols.astype(np.int64), reach, cell
+        )
+        reachable &= component | (seen > 0)
     return reachable.astype(np.uint8)
 
 
@@ -122,7 +129,6 @@ class MapFacts:
             self._reachable[region] = reachable_cells(
                 self.obstacles,
                 self.labels == region,
-                start_cell,
                 self.cell,
                 self.reach,
                 self.line_of_sight,
@@ -421,9 +427,7 @@ class World:
         reach, line_of_sight = coverage_reach(self.config)
         component = labels == labels[self.start_cell]
         self._set_reachable(
-            reachable_cells(
-                obstacles, component, self.start_cell, self.cell_size, reach, line_of_sight
-            )
+            reachable_cells(obstacles, component, self.cell_size, reach, line_of_sight)
         )
         self.covered &= self.reachable
         self.covered_cells = int(self.covered.sum())
