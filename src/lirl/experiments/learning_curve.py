@@ -94,15 +94,13 @@ def group_mean(
     usable = [c for c in curves if len(c.steps)]
     if not usable:
         raise ValueError(f"no finished episode in the runs of {curves[0].label!r}")
-    end = min(float(x_values(c, axis)[-1]) for c in usable)
-    begin = max(float(x_values(c, axis)[0]) for c in usable)
-    grid = np.linspace(begin, max(end, begin), points)
+    xs = [x_values(c, axis) for c in usable]
+    begin = max(float(x[0]) for x in xs)
+    grid = np.linspace(begin, max(min(float(x[-1]) for x in xs), begin), points)
     held = np.stack(
         [
-            smoothed(c.coverage_pct, window)[
-                np.searchsorted(x_values(c, axis), grid, side="right") - 1
-            ]
-            for c in usable
+            smoothed(c.coverage_pct, window)[np.searchsorted(x, grid, side="right") - 1]
+            for c, x in zip(usable, xs, strict=True)
         ]
     )
     return grid, held.mean(axis=0), held.min(axis=0), held.max(axis=0)
