@@ -21,7 +21,7 @@ from torch import nn
 
 from lirl.agents.config import DDPGConfig, EncoderConfig
 from lirl.agents.encoder import make_encoder, to_tensor
-from lirl.agents.errors import DivergenceError
+from lirl.agents.errors import raise_if_diverged
 from lirl.agents.networks import DeterministicActor, EnsembleQ, polyak_update
 from lirl.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise
 from lirl.agents.replay import Batch
@@ -110,8 +110,7 @@ class DDPG:
 
     def update(self, batch: Batch) -> dict[str, float]:
         total, parts = self.losses(batch)
-        if not torch.isfinite(total):
-            raise DivergenceError(f"DDPG loss is {total.item()} after {self.updates} updates")
+        raise_if_diverged(total, "DDPG", self.updates)
         self.optimizer.zero_grad(set_to_none=True)
         total.backward()
         self.optimizer.step()

@@ -23,7 +23,7 @@ from torch import nn
 
 from lirl.agents.config import EncoderConfig, PPOConfig
 from lirl.agents.encoder import Observation, make_encoder, to_tensor
-from lirl.agents.errors import DivergenceError
+from lirl.agents.errors import raise_if_diverged
 from lirl.agents.networks import ValueHead, mlp
 
 
@@ -158,10 +158,7 @@ class PPO:
                 idx = order[start : start + cfg.minibatch_size]
                 batch = _minibatch(rollout, idx, self.device)
                 total, parts = self.losses(batch)
-                if not torch.isfinite(total):
-                    raise DivergenceError(
-                        f"PPO loss is {total.item()} after {self.updates} updates"
-                    )
+                raise_if_diverged(total, "PPO", self.updates)
                 self.optimizer.zero_grad(set_to_none=True)
                 total.backward()
                 nn.utils.clip_grad_norm_(

@@ -30,7 +30,7 @@ from torch import nn
 
 from lirl.agents.config import EncoderConfig, SACConfig
 from lirl.agents.encoder import make_encoder, to_tensor
-from lirl.agents.errors import DivergenceError
+from lirl.agents.errors import raise_if_diverged
 from lirl.agents.networks import EnsembleQ, TanhGaussianActor, ValueHead, polyak_update
 from lirl.agents.replay import Batch
 from lirl.agents.sac_targets import TARGETS, TargetFn, TargetInputs
@@ -161,11 +161,14 @@ class SAC:
     def update(self, batch: Batch, target_fn: TargetFn | None = None) -> dict[str, float]:
         """One gradient step on ``batch``; raises :class:`DivergenceError` before a NaN step."""
         total, parts = self.losses(batch, target_fn)
-        if not torch.isfinite(total):
-            raise DivergenceError(
-                f"SAC loss is {total.item()} after {self.updates} updates (critic "
-                f"{parts['loss/critic'].item():.4g}, actor {parts['loss/actor'].item():.4g})"
-            )
+        raise_if_diverged(
+            total,
+            "SAC",
+            self.updates,
+            lambda: (
+                f"critic {parts['loss/critic'].item():.4g}, actor {parts['loss/actor'].item():.4g}"
+            ),
+        )
         self.optimizer.zero_grad(set_to_none=True)
         total.backward()
         if self.config.grad_clip is not None:

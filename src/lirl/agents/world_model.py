@@ -49,7 +49,7 @@ from torch.distributions import Normal, kl_divergence
 from torch.nn import functional as F
 
 from lirl.agents.encoder import MapLidarEncoder, Observation, make_encoder
-from lirl.agents.errors import DivergenceError
+from lirl.agents.errors import raise_if_diverged
 from lirl.agents.lim_config import LIMConfig
 from lirl.agents.networks import mlp
 from lirl.agents.replay import Batch, SequenceBatch
@@ -225,10 +225,7 @@ class WorldModel:
     def train_step(self, sequences: SequenceBatch) -> dict[str, float]:
         """One Adam step on real sequences from the replay; raises before a NaN step."""
         total, parts = self.losses(sequences)
-        if not torch.isfinite(total):
-            raise DivergenceError(
-                f"world model loss is {total.item()} after {self.updates} updates"
-            )
+        raise_if_diverged(total, "world model", self.updates)
         self.optimizer.zero_grad(set_to_none=True)
         total.backward()
         nn.utils.clip_grad_norm_(self.nets.parameters(), self.config.grad_clip)
