@@ -178,7 +178,7 @@ def test_a_resumed_run_keeps_training_seconds_and_pads_an_older_four_column_csv(
     tmp_path: Path,
 ) -> None:
     config = tiny("sac", total_steps=80, checkpoint_every=40)
-    train(config, tmp_path)
+    first = train(config, tmp_path).state.elapsed()
     path = tmp_path / "episodes.csv"
     old = [row.split(",")[:4] for row in path.read_text().splitlines()]
     path.write_text("\n".join(",".join(row) for row in old) + "\n")  # as runs before the columns
@@ -190,4 +190,6 @@ def test_a_resumed_run_keeps_training_seconds_and_pads_an_older_four_column_csv(
     assert early and all(row[4:] == ["", ""] for row in early)
     seconds = [float(row[5]) for row in late]
     assert late and seconds == sorted(seconds)
-    assert resumed.state.elapsed() >= seconds[-1] > 0
+    half_digit = 0.05  # the CSV rounds seconds to one decimal
+    assert seconds[0] >= first - half_digit  # the first call's seconds carried over
+    assert resumed.state.elapsed() >= seconds[-1] - half_digit
