@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -10,6 +11,7 @@ import pytest
 from lirl.agents import pretrained
 from lirl.agents.training import train
 from lirl.cli import main
+from lirl.world.grid import read_map_file
 
 from .conftest import tiny_map_run, walled_room
 
@@ -45,3 +47,20 @@ def test_demo_without_a_shipped_agent_runs_the_planner_alone(
     assert "no learned agent ships for mapfile yet" in capsys.readouterr().out
     assert main(["demo", "--map", str(world.map_path)]) == 2
     assert "--map needs --meters-per-pixel" in capsys.readouterr().err
+
+
+def test_the_room_demo_draws_a_room_for_the_learned_agent_s_own_robot(tmp_path: Path) -> None:
+    world = walled_room(tmp_path)
+    world = replace(world, robot=replace(world.robot, radius=0.2, tool_radius=0.2))
+    run = tmp_path / "run"
+    config = tiny_map_run(world, total_steps=10)
+    train(replace(config, env_id="lirl/Coverage-v0", env_kwargs={"config": world.to_dict()}), run)
+    out = tmp_path / "demo"
+    assert main(["demo", "--scenario", "room", "--agent", str(run), "--out", str(out)]) == 0
+    shown = json.loads((out / "metrics.json").read_text())["world"]
+    assert shown["robot"] == world.to_dict()["robot"]  # not the default map-file robot's 0.15 m
+    assert shown["map_path"] == str(out / "room.png")
+    room = read_map_file(out / "room.png")
+    assert room.any() and not room.all()
+    assert main(["demo", "--scenario", "room", "--agent", str(run), "--out", str(out)]) == 0
+    assert read_map_file(out / "room.png").tolist() == room.tolist()  # --seed draws the room

@@ -80,8 +80,7 @@ def load_agent(path: str | Path, device: str = "cpu") -> tuple[Agent, RunConfig]
 def restore_agent(path: Path, device: str = "cpu") -> tuple[Agent, RunConfig]:
     """Rebuild the agent saved in checkpoint ``path``; a state that does not fit is refused."""
     state, _ = load_checkpoint(path, with_buffer=False)
-    with refused_unless_it_fits(path, "the saved config"):
-        config = config_from_dict(state["config"])
+    config = _config_of(path, state)
     env = make_env(config)
     try:
         agent = make_agent(config, env.observation_space, env.action_space, resolve_device(device))
@@ -90,6 +89,21 @@ def restore_agent(path: Path, device: str = "cpu") -> tuple[Agent, RunConfig]:
     with refused_unless_it_fits(path, f"the saved {config.agent} state"):
         agent.load_state_dict(state["agent"])
     return agent, config
+
+
+def _config_of(path: Path, state: dict[str, Any]) -> RunConfig:
+    with refused_unless_it_fits(path, "the saved config"):
+        return config_from_dict(state["config"])
+
+
+def saved_run_config(path: str | Path) -> RunConfig:
+    """The run config of a checkpoint (or of a run directory's newest good one), without
+    building its agent: what a caller needs to rebuild the world it was trained in."""
+
+    def read(checkpoint: Path) -> RunConfig:
+        return _config_of(checkpoint, load_checkpoint(checkpoint, with_buffer=False)[0])
+
+    return restore_from(Path(path), read)[1]
 
 
 def load_policy_controller(path: str | Path) -> PolicyController:

@@ -19,7 +19,7 @@ import numpy as np
 import torch
 
 from lirl.agents.checkpoint import file_sha256, load_checkpoint, resolve_checkpoint
-from lirl.agents.config import config_from_dict, config_to_dict
+from lirl.agents.config import RunConfig, config_from_dict, config_to_dict
 from lirl.agents.controller import PolicyController, load_agent
 from lirl.agents.factory import make_agent
 from lirl.agents.sac import SAC
@@ -102,6 +102,22 @@ def _observation_space_of(config: Any) -> gym.spaces.Dict:
 
 def load_pretrained(name: str, models_dir: Path = MODELS_DIR) -> PolicyController:
     """A deterministic controller for shipped model ``name`` (verified against its card)."""
+    payload = _verified_payload(name, models_dir)
+    config = config_from_dict(payload["config"])
+    space = _space_from_dict(payload["observation_space"])
+    action_space = gym.spaces.Box(-1.0, 1.0, (int(payload["action_dim"]),), dtype=np.float32)
+    torch.set_num_threads(1)
+    agent = make_agent(config, space, action_space)
+    agent.policy_modules().load_state_dict(payload["policy"])
+    return PolicyController(agent, action_space, observation_space=space)
+
+
+def pretrained_run_config(name: str, models_dir: Path = MODELS_DIR) -> RunConfig:
+    """The run config shipped model ``name`` was trained with (its robot, sensor, world)."""
+    return config_from_dict(_verified_payload(name, models_dir)["config"])
+
+
+def _verified_payload(name: str, models_dir: Path) -> dict[str, Any]:
     cards = available_models(models_dir)
     if name not in cards:
         listed = ", ".join(sorted(cards)) or "none shipped"
@@ -112,11 +128,5 @@ def load_pretrained(name: str, models_dir: Path = MODELS_DIR) -> PolicyControlle
             f"pretrained model {name!r}: {weights} is missing or does not match "
             "the SHA-256 on its card"
         )
-    payload = torch.load(weights, weights_only=True, map_location="cpu")
-    config = config_from_dict(payload["config"])
-    space = _space_from_dict(payload["observation_space"])
-    action_space = gym.spaces.Box(-1.0, 1.0, (int(payload["action_dim"]),), dtype=np.float32)
-    torch.set_num_threads(1)
-    agent = make_agent(config, space, action_space)
-    agent.policy_modules().load_state_dict(payload["policy"])
-    return PolicyController(agent, action_space, observation_space=space)
+    payload: dict[str, Any] = torch.load(weights, weights_only=True, map_location="cpu")
+    return payload

@@ -1,24 +1,37 @@
 """``lirl demo``: the main job on a built-in default — the shipped learned agent beside the
 best classical planner on the office, with both paths, their coverage over time and a table.
 
-Where no learned agent ships for the world yet, the planner runs alone and the demo
-says so; everything it needs is in the package, so it works offline.
+``--scenario room`` draws a furnished room from ``--seed`` (as the curriculum does) for
+the room agent. On a map file or room, a learned agent drives with the robot and sensor
+it was trained with, so its observations mean what they meant in training. Where no
+learned agent ships for the world yet, the planner runs alone and the demo says so;
+everything it needs is in the package, so it works offline.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 from pathlib import Path
 from typing import Any
+
+from lirl.world.rooms import RoomSpec
 
 DEMO_MODELS = {
     "office": ("lirl-office", "sac-office"),
     "warehouse": ("lirl-warehouse", "sac-warehouse"),
     "outdoor": ("lirl-outdoor", "sac-outdoor"),
     "mapfile": ("lirl-rooms", "sac-rooms"),
+    "room": ("lirl-rooms", "sac-rooms"),
 }
 """The shipped models the demo tries for each world, best first."""
+
+ROOM = RoomSpec(16.0, 60.0, max_obstacles=6, partition_probability=0.5)
+"""The demo room, drawn like the default curriculum's furnished rooms (sides in robot radii)."""
+
+ROOM_CELL = 0.0375
+"""Metres per cell of a drawn room without a trained world: the rl-cpp maps' resolution."""
 
 TABLE = (
     ("coverage", "coverage %"),  # the harness reports coverage in per cent
@@ -34,7 +47,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="the shipped learned agent beside the best planner on the office: paths, "
         "coverage over time, a table",
     )
-    parser.add_argument("--scenario", default="office", choices=["office", "warehouse", "outdoor"])
+    parser.add_argument(
+        "--scenario",
+        default="office",
+        choices=["office", "warehouse", "outdoor", "room"],
+        help="a built-in world; room: a furnished room drawn from --seed",
+    )
     parser.add_argument("--map", type=Path, help="a map file instead of the scenario")
     parser.add_argument("--meters-per-pixel", type=float, help="scale of --map")
     parser.add_argument(
@@ -47,22 +65,74 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=run)
 
 
-def _world(args: argparse.Namespace) -> Any:
+def _world(args: argparse.Namespace, learned: str | None) -> Any:
+    """The demo's world: a scenario, or a map file / drawn room driven with the learned
+    agent's robot and sensor (the small indoor robot where it trained on no map file)."""
     from lirl.world.config import EnvConfig
 
-    if args.map is None:
+    if args.map is None and args.scenario != "room":
         return EnvConfig.for_scenario(args.scenario)
-    if args.meters_per_pixel is None:
-        raise ValueError("--map needs --meters-per-pixel (the map's scale)")
-    return EnvConfig.from_map_file(args.map.resolve(), args.meters_per_pixel)
+    trained = _trained_map_world(learned)
+    if args.map is not None:
+        if args.meters_per_pixel is None:
+            raise ValueError("--map needs --meters-per-pixel (the map's scale)")
+        path = args.map.resolve()
+        base = trained or EnvConfig.from_map_file(path, args.meters_per_pixel)
+        return _on_map(base, path, args.meters_per_pixel)
+    base = trained or EnvConfig.from_map_file(Path("room.png"), ROOM_CELL)
+    return _on_map(base, _draw_room(base, args.seed, args.out), base.cell_size)
 
 
-def shipped_agent(world: Any) -> str | None:
-    """``pretrained:NAME`` of the best shipped model for this world, if one ships."""
+def _trained_map_world(learned: str | None) -> Any:
+    """The map-file world a learned agent was trained with, or None (none, or a scenario)."""
+    from lirl.agents.controller import saved_run_config
+    from lirl.agents.pretrained import PREFIX, pretrained_run_config
+    from lirl.world.config import EnvConfig
+
+    if learned is None:
+        return None
+    if learned.startswith(PREFIX):
+        config = pretrained_run_config(learned.removeprefix(PREFIX))
+    else:
+        config = saved_run_config(learned)
+    world = config.env_kwargs.get("config")
+    if not isinstance(world, dict) or world.get("scenario") != "mapfile":
+        return None
+    return EnvConfig.from_dict(world)
+
+
+def _on_map(base: Any, path: Path, meters_per_pixel: float) -> Any:
+    """``base``'s robot, sensor and episode on the map file at ``path``, random start."""
+    return dataclasses.replace(
+        base,
+        map_seed=None,
+        map_path=str(path),
+        meters_per_pixel=meters_per_pixel,
+        start_pose=None,
+        changes=(),
+    )
+
+
+def _draw_room(world: Any, seed: int, out: Path) -> Path:
+    """A furnished room for ``world``'s robot, drawn from ``seed``, saved as a PNG map."""
+    import numpy as np
+    from PIL import Image
+
+    from lirl.world.rooms import generate_room
+
+    room = generate_room(np.random.default_rng(seed), world.cell_size, world.robot.radius, ROOM)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "room.png"
+    Image.fromarray(np.where(room.obstacles, 0, 255).astype(np.uint8)).save(path)
+    return path
+
+
+def shipped_agent(world: str) -> str | None:
+    """``pretrained:NAME`` of the best shipped model for ``world`` (a DEMO_MODELS key)."""
     from lirl.agents.pretrained import available_models
 
     shipped = available_models()
-    names = DEMO_MODELS.get(world.scenario, ())
+    names = DEMO_MODELS.get(world, ())
     return next((f"pretrained:{n}" for n in names if n in shipped), None)
 
 
@@ -71,9 +141,10 @@ def run(args: argparse.Namespace) -> int:
     from lirl.evaluation.harness import run_episode
     from lirl.evaluation.report import plot_episode_curves, write_json
 
-    world = _world(args)
+    where = "mapfile" if args.map is not None else args.scenario
+    learned = args.agent or shipped_agent(where)
+    world = _world(args, learned)
     contenders = {"planner": args.planner or best_controller_name(world)}
-    learned = args.agent or shipped_agent(world)
     if learned is not None:
         contenders["learned"] = learned
     args.out.mkdir(parents=True, exist_ok=True)
@@ -93,10 +164,7 @@ def run(args: argparse.Namespace) -> int:
     )
     print(_table(episodes))
     if learned is None:
-        print(
-            f"no learned agent ships for {world.scenario} yet (see `lirl models`): "
-            "the planner ran alone"
-        )
+        print(f"no learned agent ships for {where} yet (see `lirl models`): the planner ran alone")
     else:
         print(_verdict(episodes))
     print(f"paths, coverage.png and metrics.json in {args.out}")
