@@ -14,11 +14,13 @@ from pathlib import Path
 from typing import Any
 
 
-def load_policy_controller(path: str | Path) -> Any:
-    """A deterministic Controller (``reset(env)``, ``act(obs, info)``) for a checkpoint."""
+def load_policy_controller(
+    path: str | Path, deterministic: bool = True, seed: int | None = None
+) -> Any:
+    """A Controller (``reset(env)``, ``act(obs, info)``) for a checkpoint."""
     from lirl.agents.controller import load_policy_controller as load
 
-    return load(path)
+    return load(path, deterministic, seed)
 
 
 __all__ = ["load_policy_controller"]

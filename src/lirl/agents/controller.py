@@ -2,7 +2,9 @@
 
 :func:`load_policy_controller` rebuilds the encoder and actor of a checkpoint
 (from its saved config and the env's spaces) and acts deterministically: the
-mean action of SAC and PPO, μ(s) of DDPG, no exploration noise.
+mean action of SAC and PPO, μ(s) of DDPG, no exploration noise. A stochastic
+controller samples as in training instead (SB3's ``deterministic=False``), seeded
+per episode so an evaluation repeats exactly.
 """
 
 from __future__ import annotations
@@ -41,15 +43,19 @@ class PolicyController:
         deterministic: bool = True,
         observation_space: gym.Space[Any] | None = None,
         trained_on: str = "its training env",
+        seed: int | None = None,
     ):
         self.agent = agent
         self.action_space = action_space
         self.deterministic = deterministic
         self.observation_space = observation_space
         self.trained_on = trained_on
+        self.seed = seed
 
     def reset(self, env: Any) -> None:
-        # A memoryless policy: nothing to reset, only the env to check.
+        # A memoryless policy: nothing to reset but the sampling seed, only the env to check.
+        if not self.deterministic and self.seed is not None:
+            torch.manual_seed(self.seed)
         if self.observation_space is not None and env.observation_space != self.observation_space:
             raise ValueError(
                 f"the checkpoint's observation space (trained on {self.trained_on}: "
@@ -106,13 +112,20 @@ def saved_run_config(path: str | Path) -> RunConfig:
     return restore_from(Path(path), read)[1]
 
 
-def load_policy_controller(path: str | Path) -> PolicyController:
-    """A deterministic controller for the checkpoint at ``path``."""
+def load_policy_controller(
+    path: str | Path, deterministic: bool = True, seed: int | None = None
+) -> PolicyController:
+    """A controller for the checkpoint at ``path`` (sampling from ``seed`` if stochastic)."""
     torch.set_num_threads(1)
     agent, config = load_agent(path)
     env = make_env(config)
     env.close()
     assert isinstance(env.action_space, gym.spaces.Box)
     return PolicyController(
-        agent, env.action_space, observation_space=env.observation_space, trained_on=config.env_id
+        agent,
+        env.action_space,
+        deterministic=deterministic,
+        observation_space=env.observation_space,
+        trained_on=config.env_id,
+        seed=seed,
     )

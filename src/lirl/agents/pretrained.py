@@ -100,8 +100,11 @@ def _observation_space_of(config: Any) -> gym.spaces.Dict:
         env.close()
 
 
-def load_pretrained(name: str, models_dir: Path = MODELS_DIR) -> PolicyController:
-    """A deterministic controller for shipped model ``name`` (verified against its card)."""
+def load_pretrained(
+    name: str, models_dir: Path = MODELS_DIR, deterministic: bool = True, seed: int | None = None
+) -> PolicyController:
+    """A controller for shipped model ``name`` (verified against its card; sampling from
+    ``seed`` if not deterministic)."""
     payload = _verified_payload(name, models_dir)
     config = config_from_dict(payload["config"])
     space = _space_from_dict(payload["observation_space"])
@@ -109,7 +112,9 @@ def load_pretrained(name: str, models_dir: Path = MODELS_DIR) -> PolicyControlle
     torch.set_num_threads(1)
     agent = make_agent(config, space, action_space)
     agent.policy_modules().load_state_dict(payload["policy"])
-    return PolicyController(agent, action_space, observation_space=space)
+    return PolicyController(
+        agent, action_space, deterministic=deterministic, observation_space=space, seed=seed
+    )
 
 
 def pretrained_run_config(name: str, models_dir: Path = MODELS_DIR) -> RunConfig:

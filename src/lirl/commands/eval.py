@@ -40,6 +40,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--plot", type=Path, default=None, help="folder for path pictures and the coverage curve"
     )
+    parser.add_argument(
+        "--stochastic",
+        action="store_true",
+        help="a learned agent samples its actions as in training (seeded per episode) "
+        "instead of taking the policy's mean",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(func=run)
 
@@ -66,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
         workers=args.workers,
         max_steps=args.max_steps,
         plot_dir=str(args.plot) if args.plot else None,
+        stochastic=args.stochastic,
     )
     if maps:
         result = evaluate_corpus(config, maps, map_env, progress=not args.quiet)

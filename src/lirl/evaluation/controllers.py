@@ -67,19 +67,25 @@ PLANNERS: dict[str, Callable[[int | None], Controller]] = {
 }
 
 
-def make_controller(name_or_path: str, seed: int | None = None) -> Controller:
+def make_controller(
+    name_or_path: str, seed: int | None = None, stochastic: bool = False
+) -> Controller:
     """A planner by name (``spiral-stc``, ``ba-star``, ``frontier``, ``random``), a shipped
-    model (``pretrained:NAME``, see ``lirl models``) or a checkpoint."""
+    model (``pretrained:NAME``, see ``lirl models``) or a checkpoint; a learned one acts
+    by its policy's mean unless ``stochastic`` (then it samples, from ``seed``)."""
     if name_or_path in PLANNERS:
+        if stochastic:
+            raise ValueError(f"--stochastic is for learned agents, not planner {name_or_path!r}")
         return PLANNERS[name_or_path](seed)
     if name_or_path.startswith("pretrained:"):
         from lirl.agents.pretrained import load_pretrained
 
-        return load_pretrained(name_or_path.removeprefix("pretrained:"))
+        name = name_or_path.removeprefix("pretrained:")
+        return load_pretrained(name, deterministic=not stochastic, seed=seed)
     if Path(name_or_path).exists():
         from lirl.agents import load_policy_controller
 
-        controller: Controller = load_policy_controller(name_or_path)
+        controller: Controller = load_policy_controller(name_or_path, not stochastic, seed)
         return controller
     raise ValueError(
         f"unknown agent {name_or_path!r}: choose one of {sorted(PLANNERS)}, "

@@ -56,6 +56,7 @@ class EvalConfig:
     max_steps: int | None = None
     plot_dir: str | None = None
     curve_points: int = 400
+    stochastic: bool = False
     extra: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -77,6 +78,7 @@ class EvalConfig:
             "workers": self.workers,
             "max_steps": self.max_steps,
             "plot_dir": self.plot_dir,
+            "stochastic": self.stochastic,
             **self.extra,
         }
 
@@ -96,16 +98,21 @@ def run_episode(
     video: Path | str | None = None,
     frame_every: int = 4,
     curve_points: int = 400,
+    stochastic: bool = False,
 ) -> dict[str, Any]:
     """Run one episode and return its metrics (JSON-ready), the coverage curve and timings.
 
-    ``agent`` is a name or checkpoint for :func:`make_controller`, or a
-    controller object (the training loop scores its live policy this way).
+    ``agent`` is a name or checkpoint for :func:`make_controller` (``stochastic``
+    goes with it), or a controller object (the training loop scores its live policy
+    this way).
     """
     from lirl.world.env import CoverageEnv
 
     env = CoverageEnv(config, render_mode="rgb_array" if video is not None else None)
-    controller = make_controller(agent, seed=seed) if isinstance(agent, str) else agent
+    if isinstance(agent, str):
+        controller = make_controller(agent, seed=seed, stochastic=stochastic)
+    else:
+        controller = agent
     obs, info = env.reset(seed=seed)
     controller.reset(env)
     world = env.world
@@ -176,9 +183,9 @@ def run_episode(
 
 
 def _episode_job(
-    args: tuple[str, dict[str, Any], int, int | None, str | None, int],
+    args: tuple[str, dict[str, Any], int, int | None, str | None, int, bool],
 ) -> dict[str, Any]:
-    agent, env_dict, seed, max_steps, plot_dir, points = args
+    agent, env_dict, seed, max_steps, plot_dir, points, stochastic = args
     png = Path(plot_dir) / f"path_seed{seed}.png" if plot_dir else None
     return run_episode(
         agent,
@@ -187,6 +194,7 @@ def _episode_job(
         max_steps=max_steps,
         path_png=png,
         curve_points=points,
+        stochastic=stochastic,
     )
 
 
@@ -233,6 +241,7 @@ def evaluate_many(configs: Sequence[EvalConfig], progress: bool = True) -> list[
                 config.max_steps,
                 config.plot_dir,
                 config.curve_points,
+                config.stochastic,
             )
             for k in range(config.episodes)
         ]
