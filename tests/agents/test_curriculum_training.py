@@ -60,6 +60,7 @@ def test_stages_advance_and_the_stage_is_saved_and_resumed(tmp_path: Path) -> No
     resumed = build_run(_config(total_steps=60), tmp_path, resume=True)
     assert resumed.state.curriculum is not None
     assert resumed.state.curriculum.stage == reached
+    resumed.release()  # the built run holds the directory until it is trained or let go
     train(_config(total_steps=60), tmp_path, resume=True)
 
 

@@ -194,6 +194,7 @@ def test_a_lirl_run_resumes_exactly_memory_priorities_and_uncertainty_included(
         for run in (first, resumed)
     ]
     assert all(np.array_equal(p, q) for p, q in zip(*draws, strict=True))
+    resumed.release()  # the built run holds the directory until it is trained or let go
     assert train(replace(config, total_steps=200), tmp_path, resume=True).state.step == 200
     action = load_policy_controller(tmp_path).act(FakeCoverageEnv().reset()[0], {})
     assert action.shape == (2,) and np.all(np.abs(action) <= 1)

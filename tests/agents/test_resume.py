@@ -193,3 +193,15 @@ def test_a_resumed_run_keeps_training_seconds_and_pads_an_older_four_column_csv(
     half_digit = 0.05  # the CSV rounds seconds to one decimal
     assert seconds[0] >= first - half_digit  # the first call's seconds carried over
     assert resumed.state.elapsed() >= seconds[-1] - half_digit
+
+
+def test_a_run_directory_is_trained_by_one_process_at_a_time(tmp_path: Path) -> None:
+    config = tiny("sac", total_steps=40, checkpoint_every=40)
+    train(config, tmp_path)
+    before = sorted(p.name for p in (tmp_path / "checkpoints").iterdir())
+    holder = build_run(replace(config, total_steps=80), tmp_path, resume=True)
+    with pytest.raises(RunDirError, match=r"being trained by another process \(pid \d+\)"):
+        train(replace(config, total_steps=80), tmp_path, resume=True)
+    assert sorted(p.name for p in (tmp_path / "checkpoints").iterdir()) == before
+    holder.release()
+    assert train(replace(config, total_steps=80), tmp_path, resume=True).state.step == 80

@@ -75,6 +75,7 @@ def test_resume_restores_step_buffer_networks_and_rng_streams(tmp_path: Path) ->
     assert resumed.state.rng.bit_generator.state == expected_rng
     assert torch.equal(torch.get_rng_state(), expected_torch)
     # ...and it goes on from there to the new end.
+    resumed.release()  # the built run holds the directory until it is trained or let go
     assert train(replace(config, total_steps=200), tmp_path, resume=True).state.step == 200
 
 

@@ -6,8 +6,11 @@ Layout (docs/runs.md)::
     checkpoints/       step_<N>/ (state.pt, buffer.npz, manifest.json), newest kept
     episodes.csv       one row per finished training episode
     tb/                TensorBoard events
+    .lock              held by the process training the run (its pid inside)
 
-A new run refuses a directory that holds any of these (two runs mixed in one
+One process trains a run at a time: a second ``lirl train`` on the same directory
+(a resume started twice) is refused while the first holds the lock. A new run
+refuses a directory that holds any of the files above (two runs mixed in one
 directory cannot be told apart afterwards) unless asked to overwrite, which
 removes them all first. A resume keeps the saved settings: it may change only
 how the run is executed and recorded (:data:`RESUMABLE`), never what it learns.
@@ -15,10 +18,12 @@ how the run is executed and recorded (:data:`RESUMABLE`), never what it learns.
 
 from __future__ import annotations
 
+import fcntl
 import json
+import os
 import shutil
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 from lirl.agents.checkpoint import load_checkpoint, restore_newest
 from lirl.agents.config import (
@@ -31,6 +36,7 @@ from lirl.agents.config import (
 from lirl.agents.errors import ResumeConflictError, RunDirError
 
 CONFIG = "config.json"
+LOCK = ".lock"
 RUN_FILES = (CONFIG, "checkpoints", "episodes.csv", "tb")
 
 # How a run is executed and recorded, not what it learns: a resume may change these.
@@ -55,6 +61,33 @@ RESUMABLE = frozenset(
 def run_contents(run_dir: Path) -> list[str]:
     """Which of a run's files ``run_dir`` holds (empty: it is free for a new run)."""
     return [name for name in RUN_FILES if (Path(run_dir) / name).exists()]
+
+
+def claim_run_dir(run_dir: Path) -> IO[str]:
+    """Hold ``run_dir`` for this process until the returned file is closed.
+
+    Two loops writing one run's checkpoints and CSV would interleave them beyond
+    repair, so a second claim is refused. An ``flock`` (not a marker file) is what the
+    kernel drops when the holder ends, killed or not: no stale lock outlives a run.
+    """
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    handle = open(run_dir / LOCK, "a+")  # noqa: SIM115 - held open for the run's lifetime
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        handle.seek(0)
+        holder = handle.read().strip() or "unknown"
+        handle.close()
+        raise RunDirError(
+            f"{run_dir} is being trained by another process (pid {holder}); "
+            "wait for it to finish or stop it before starting or resuming this run"
+        ) from None
+    handle.seek(0)
+    handle.truncate()
+    handle.write(f"{os.getpid()}\n")
+    handle.flush()
+    return handle
 
 
 def check_new_run(run_dir: Path, overwrite: bool) -> None:

@@ -25,7 +25,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import IO, Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -55,7 +55,13 @@ from lirl.agents.factory import (
 from lirl.agents.ppo import PPO, gae
 from lirl.agents.prior_data import PriorMixSampler, record_planner
 from lirl.agents.replay import ReplayBuffer, Sampler, UniformSampler
-from lirl.agents.run_dir import check_new_run, clear_run, resume_settings, write_config
+from lirl.agents.run_dir import (
+    check_new_run,
+    claim_run_dir,
+    clear_run,
+    resume_settings,
+    write_config,
+)
 from lirl.agents.run_log import EpisodeCsv, RunLog
 from lirl.agents.symmetry import Mirror, MirrorSampler
 from lirl.world.curriculum import CurriculumProgress
@@ -136,6 +142,13 @@ class Run:
     last_metrics: dict[str, float] = field(default_factory=dict)
     # Settings a resume changed: dotted config path → (saved, new).
     changes: dict[str, tuple[Any, Any]] = field(default_factory=dict)
+    lock: IO[str] | None = None  # run_dir.claim_run_dir's hold on out_dir
+
+    def release(self) -> None:
+        """Let another process train this run directory."""
+        if self.lock is not None:
+            self.lock.close()
+            self.lock = None
 
 
 def build_run(
@@ -149,15 +162,25 @@ def build_run(
     """
     out_dir = Path(out_dir)
     if resume:
-        run = _resume(config, out_dir)
+        lock = claim_run_dir(out_dir)  # before reading what another process may be writing
     else:
         check_new_run(out_dir, overwrite)
-        agent, buffer, device, mirror = _parts(config)
-        run = Run(config, out_dir, agent, RunState.fresh(config), buffer, device, mirror)
-        if overwrite:  # only now: a config or env that fails to build leaves the old run
-            clear_run(out_dir)
-    run.prior = _record_prior(run.config)
-    write_config(out_dir, run.config)
+        parts = _parts(config)  # a config or env that fails to build leaves no directory
+        lock = claim_run_dir(out_dir)
+    try:
+        if resume:
+            run = _resume(config, out_dir)
+        else:
+            state = RunState.fresh(config)
+            run = Run(config, out_dir, parts.agent, state, parts.buffer, parts.device, parts.mirror)
+            if overwrite:  # only now: a config or env that fails to build leaves the old run
+                clear_run(out_dir)
+        run.lock = lock
+        run.prior = _record_prior(run.config)
+        write_config(out_dir, run.config)
+    except BaseException:
+        lock.close()
+        raise
     return run
 
 
@@ -268,10 +291,13 @@ def train(config: RunConfig, out_dir: Path, resume: bool = False, overwrite: boo
 
 
 def train_run(run: Run) -> Run:
-    """Run the loop of a built run to ``run.config.total_steps``, then save it."""
-    learn(run)
-    if run.last_checkpoint is None or run.state.step > (step_of(run.last_checkpoint) or 0):
-        save(run)
+    """Run the loop of a built run to ``run.config.total_steps``, save it, release it."""
+    try:
+        learn(run)
+        if run.last_checkpoint is None or run.state.step > (step_of(run.last_checkpoint) or 0):
+            save(run)
+    finally:
+        run.release()
     return run
 
 
