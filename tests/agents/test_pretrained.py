@@ -79,3 +79,21 @@ def test_cli_lists_models_and_unknown_names_list_the_choices(
         make_controller("pretrained:definitely-not-shipped")
     card = json.loads((models / "sac-room.json").read_text())
     assert card["agent"] == "sac" and len(card["sha256"]) == 64
+
+
+def test_a_card_line_names_a_corpus_and_whether_actions_were_sampled() -> None:
+    from lirl.commands.models import _summary
+
+    corpus = {
+        "config": {
+            "env": {"map_path": "/maps/a.png"},
+            "maps": ["/maps/a.png", "/maps/b.png"],
+            "seed": 0,
+            "episodes": 1,
+            "stochastic": True,
+        },
+        "summary": {"coverage": {"mean": 54.8}},
+    }
+    line = _summary(corpus)
+    assert line.startswith("2 maps (a, b), seeds 0+1, sampled actions") and "coverage 54.8" in line
+    assert "mean action" in _summary({"config": {"env": {"map_path": "/maps/a.png"}}})

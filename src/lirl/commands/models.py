@@ -55,7 +55,10 @@ def _summary(result: dict[str, Any]) -> str:
     config, summary = result.get("config", {}), result.get("summary", {})
     env = config.get("env", {})
     world = env.get("map_path") or f"{env.get('scenario', '?')} map_seed={env.get('map_seed')}"
-    parts = [f"{world}, seeds {config.get('seed', '?')}+{config.get('episodes', '?')}"]
+    if config.get("maps"):  # a corpus: its env is the first map's
+        world = f"{len(config['maps'])} maps ({', '.join(Path(m).stem for m in config['maps'])})"
+    policy = "sampled actions" if config.get("stochastic") else "mean action"
+    parts = [f"{world}, seeds {config.get('seed', '?')}+{config.get('episodes', '?')}, {policy}"]
     for key in ("coverage", "t95_min", "collisions_per_min"):
         if key in summary:
             parts.append(f"{key} {summary[key]['mean']:.3g}")
