@@ -214,6 +214,18 @@ def test_lirl_train_runs_an_ablation_from_the_command_line(tmp_path: Path) -> No
     }  # fmt: skip
 
 
+def test_mb_i_trains_and_resumes_from_the_command_line(tmp_path: Path) -> None:
+    import json
+
+    out = tmp_path / "run"
+    argv = ["train", "--agent", "mb-i", "--scenario", FAKE_ID, "--steps", "30"]
+    argv += ["--learning-starts", "20", "--batch-size", "16", "--out", str(out)]
+    assert main([*argv, "--eval-episodes", "0", "--no-progress"]) == 0
+    saved = json.loads((out / "config.json").read_text())
+    assert (saved["agent"], saved["lirl"]["maer"], saved["lirl"]["lim"]) == ("mb-i", False, True)
+    assert main(["train", "--resume", str(out), "--steps", "40", "--no-progress"]) == 0
+
+
 def test_mb_i_trains_and_resumes_with_its_world_model_and_imagination(tmp_path: Path) -> None:
     no_parts = LirlConfig(maer=False, mspl=False)
     base = tiny("sac", total_steps=80, checkpoint_every=80)

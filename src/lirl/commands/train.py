@@ -252,8 +252,19 @@ def build_config(args: argparse.Namespace) -> Any:
     from lirl.agents.config import RunConfig, with_changes
 
     typed = _typed_settings(args, default_scenario="office")
+    # The agent and its LIRL parts in one change: an mb-i config with all parts on is invalid.
+    typed.update(_part_settings(args, typed.get("agent", RunConfig().agent)))
     config = with_changes(RunConfig(), {**NEW_RUN_DEFAULTS, **typed})
     return with_changes(config, _lever_settings(args, config))
+
+
+def _part_settings(args: argparse.Namespace, agent: str) -> dict[str, Any]:
+    """``lirl``: the LirlConfig of the component flags, where the agent has LIRL's parts."""
+    parts = (args.no_maer, args.no_lim, args.no_mspl, args.fixed_n)
+    if agent != "mb-i" and all(v is None for v in parts):
+        return {}
+    flags = (bool(args.no_maer), bool(args.no_lim), bool(args.no_mspl))
+    return {"lirl": lirl_config(agent, *flags, args.fixed_n)}
 
 
 def _lever_settings(args: argparse.Namespace, config: Any) -> dict[str, Any]:
@@ -283,10 +294,6 @@ def _lever_settings(args: argparse.Namespace, config: Any) -> dict[str, Any]:
         typed["warm_start"] = DaggerConfig(expert=args.dagger, **given)
     elif any(v is not None for v in dagger.values()):
         raise ValueError("the --dagger-* settings need --dagger PLANNER")
-    parts = (args.no_maer, args.no_lim, args.no_mspl, args.fixed_n)
-    if config.agent == "mb-i" or any(v is not None for v in parts):
-        flags = (bool(args.no_maer), bool(args.no_lim), bool(args.no_mspl))
-        typed["lirl"] = lirl_config(config.agent, *flags, args.fixed_n)
     return typed
 
 
@@ -302,6 +309,7 @@ def _resume_config(args: argparse.Namespace) -> Any:
     # A wall-clock limit belongs to the call that gave it, not to every later resume.
     saved = with_changes(saved_config(args.resume), {"max_seconds": None})
     config = with_changes(saved, _typed_settings(args))
+    config = with_changes(config, _part_settings(args, config.agent))
     return with_changes(config, _lever_settings(args, config))
 
 
