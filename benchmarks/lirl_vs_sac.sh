@@ -3,8 +3,9 @@
 # (curricula/empty_rooms.toml, office robot), 16 lock-stepped envs, one update per 16 env
 # steps. First SECONDS (default 15 min) of training per run, each SAC run side by side
 # with the LIRL run of the same seed so both see the same load; then every run resumed to
-# an equal step budget (SAC 70k, LIRL 50k env steps), and the ablations to 50k, two at a
-# time. Plot with `lirl plot curve --run sac=OUT/sac-s0 ...` (docs/benchmarks.md).
+# an equal step budget (SAC 70k, LIRL 50k env steps), and the ablations (--no-maer,
+# --no-lim, --no-mspl, --fixed-n 5, mb-i) to 50k, two or three at a time. Plot with
+# `lirl plot curve --run sac=OUT/sac-s0 ...` (docs/benchmarks.md).
 #   benchmarks/lirl_vs_sac.sh OUT [SECONDS]
 set -u
 out=${1:?usage: lirl_vs_sac.sh OUT [SECONDS]}
@@ -33,4 +34,6 @@ for seed in 0 1 2; do run sac $seed 70000 & run lirl $seed 50000 & done
 wait
 run lirl-no-maer 0 50000 --agent lirl --no-maer & run lirl-no-lim 0 50000 --agent lirl --no-lim &
 run lirl-no-mspl 0 50000 --agent lirl --no-mspl &
+wait
+run lirl-fixed-n5 0 50000 --agent lirl --fixed-n 5 & run mb-i 0 50000 --agent mb-i &
 wait
