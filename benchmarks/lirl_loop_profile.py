@@ -8,10 +8,12 @@ world-model posterior inside every encoder pass). Unlike
 ``benchmarks/lirl_update_profile.py`` the world model here is the one the run
 trains, so imagination sees its learned termination head, and the replay is
 the run's own. CPU time, not wall time: the machine is shared, and a process
-waiting for a core is not working.
+waiting for a core is not working. ``--prefill`` and ``--world-model-warmup`` put a
+long run's replay in place first, as in ``lirl bench train`` (untimed).
 
     python benchmarks/lirl_loop_profile.py --agent lirl --scenario office \\
-        --seconds 45 --learning-starts 300 [--train-every K]
+        --seconds 45 --learning-starts 300 [--train-every K] [--rollout-every K] \\
+        [--prefill 10000 --world-model-warmup 300]
 """
 
 from __future__ import annotations
@@ -29,13 +31,14 @@ from lirl.agents import imagination, mspl, replay, sac, state_encoder, world_mod
 from lirl.agents import lirl as lirl_agent
 from lirl.agents.lim_config import LIMConfig
 from lirl.agents.training import build_run, learn
-from lirl.bench.train_speed import bench_config
+from lirl.bench.train_speed import bench_config, prefill
 from lirl.commands.train import add_run_arguments, build_config
 
 PARTS: list[tuple[Any, str, str]] = [
     (sac.SAC, "update", "SAC update (with the MSPL target inside)"),
     (lirl_agent.LIRL, "update", "LIRL update (SAC update + world-model step)"),
     (mspl.AdaptiveNStep, "__call__", "MSPL target"),
+    (mspl.AdaptiveNStep, "step_values", "of which window encoding and bootstrap"),
     (world_model.WorldModel, "train_step", "world-model step"),
     (lirl_agent.LirlSampler, "sample", "LIRL batch assembly"),
     (imagination.Imagination, "transitions", "imagination"),
@@ -52,16 +55,22 @@ def main() -> None:
     add_run_arguments(parser)
     parser.add_argument("--seconds", type=float, default=45.0)
     parser.add_argument("--train-every", type=int, help="lim.train_every (default: LIMConfig's)")
+    parser.add_argument("--rollout-every", type=int, help="lim.rollout_every (default: LIMConfig's)")
+    parser.add_argument("--prefill", type=int, default=0, help="random env steps stored first")
+    parser.add_argument("--world-model-warmup", type=int, default=0, help="then world-model steps")
     args = parser.parse_args()
     spent: defaultdict[str, float] = defaultdict(float)
     calls: Counter[str] = Counter()
-    for owner, name, label in PARTS:
-        setattr(owner, name, _timed(getattr(owner, name), label, spent, calls))
     config = bench_config(build_config(args), args.seconds)
-    if args.train_every is not None:
-        config = replace(config, lim=LIMConfig(train_every=args.train_every))
+    schedule = {"train_every": args.train_every, "rollout_every": args.rollout_every}
+    if any(v is not None for v in schedule.values()):
+        given = {k: v for k, v in schedule.items() if v is not None}
+        config = replace(config, lim=replace(config.lim or LIMConfig(), **given))
     with tempfile.TemporaryDirectory(prefix="lirl-profile-") as scratch:
         run = build_run(config, Path(scratch))
+        prefill(run, args.prefill, args.world_model_warmup)
+        for owner, name, label in PARTS:  # only now: the prefill is not profiled
+            setattr(owner, name, _timed(getattr(owner, name), label, spent, calls))
         learn(run)
     updates = calls["SAC update (with the MSPL target inside)"]
     loop = time.process_time() - spent["first update starts"]

@@ -54,6 +54,14 @@ def test_next_observation_is_the_next_slot_and_the_final_one_at_episode_end() ->
     assert np.array_equal(nxt[ends], (500 + t[ends] + 1) % 256)
 
 
+def test_a_draw_of_no_rows_is_empty_not_an_error() -> None:
+    # MAER's binomial split hands the uniform part 0 rows when every draw is prioritised.
+    buffer = ReplayBuffer(MAP_SPACE, 2, capacity=64)
+    fill(buffer, 30, episode=7)
+    env, slot = UniformSampler(np.random.default_rng(0)).indices(buffer, 0)
+    assert env.shape == slot.shape == (0,) and env.dtype == slot.dtype == np.int64
+
+
 def test_wrap_around_never_pairs_an_observation_with_a_stale_successor() -> None:
     buffer = ReplayBuffer(MAP_SPACE, 2, capacity=10)
     fill(buffer, 57, episode=5)

@@ -8,7 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from lirl.agents.training import build_run
+from lirl.bench.train_speed import bench_config, prefill
 from lirl.cli import main
+
+from ..agents.test_lirl import small_lim
+from ..agents.test_training import tiny
 
 REQUIRED = (
     "env_steps_per_sec",
@@ -66,3 +71,29 @@ def test_bench_train_refuses_ppo(tmp_path: Path, capsys: pytest.CaptureFixture[s
     args[args.index("--agent") + 1] = "ppo"
     assert main(args) == 2
     assert "off-policy" in capsys.readouterr().err
+
+
+def test_prefill_stores_random_steps_and_trains_the_world_model_before_any_update(
+    tmp_path: Path,
+) -> None:
+    training = build_run(bench_config(tiny("lirl", lim=small_lim()), 60.0), tmp_path)
+    prefill(training, 64, world_model_steps=3)
+    agent, buffer = training.agent, training.buffer
+    assert buffer is not None and len(buffer) == 64 and training.state.step == 64
+    assert agent.env_steps == 64  # the agent heard of each step (priorities, memory)
+    assert agent.sac.updates == 0 and agent.world_model.updates == 3
+    assert training.config.max_seconds == 60.0  # the timed loop's settings are back
+    # The envs' open episodes ended as truncations: no transition waits for its o_{t+1}.
+    assert not buffer.truncate_pending().any()
+
+
+def test_bench_train_reports_the_prefilled_replay_and_refuses_a_warmup_without_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = small_run(tiny_room(tmp_path))
+    assert main([*args, "--prefill", "32"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["prefill"] == result["replay_at_start"] == 32
+    assert result["replay_at_end"] >= 32 + result["env_steps"]
+    assert main([*args, "--world-model-warmup", "5"]) == 2
+    assert "--prefill" in capsys.readouterr().err

@@ -493,5 +493,6 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
     if top.get("lim") is not None:
         from lirl.agents.lim_config import LIMConfig  # it imports this module
 
-        top["lim"] = _build(LIMConfig, dict(top["lim"]))
+        # Runs saved before the model buffer rolled imagination afresh for every batch.
+        top["lim"] = _build(LIMConfig, {"rollout_every": 1, **top["lim"]})
     return _build(RunConfig, {**top, **nested})

@@ -11,7 +11,14 @@
    batched rollout, by a new one from a fresh start, so one rollout always yields
    ⌈n / T⌉ · T ≥ n transitions (re-rolling the rows a termination cut took up to
    five rollouts of a few rows each with an untrained head; docs/benchmarks.md).
-3. :func:`mix_batches` makes a training batch of which exactly
+3. :meth:`Imagination.draw` keeps them in a small model buffer, as MBPO does (Janner
+   et al. 2019; the paper's D "containing both real and imagined experiences", §3.5):
+   one rollout yields ``lim.rollout_every`` batches' worth, shuffled, and each batch
+   takes the next n of them, so every imagined transition is used once and a batch's
+   were rolled by a policy at most ``rollout_every`` − 1 updates old. Starts are
+   refreshed (step 1) when a rollout is due, so each rollout starts from latents at
+   most τ_update env steps old. With ``rollout_every`` = 1 every batch rolls afresh.
+4. :func:`mix_batches` makes a training batch of which exactly
    :func:`imagined_count` (= round(γ_im · B), γ_im = 0.3) rows are imagined.
 
 Imagined rows carry ``env_index == slot == -1``: a prioritised replay must not
@@ -42,20 +49,24 @@ def imagined_count(batch_size: int, share: float) -> int:
     return math.floor(share * batch_size + 0.5)
 
 
-def _rows(batch: Batch, n: int) -> Batch:
+def _rows(batch: Batch, n: int | slice | torch.Tensor) -> Batch:
+    """The first ``n`` rows of ``batch``, or the rows a slice or index tensor picks."""
+    pick = slice(n) if isinstance(n, int) else n
+    at = pick if isinstance(pick, slice) else pick.numpy()
+
     def cut(obs: Observation) -> Observation:
-        return {k: v[:n] for k, v in obs.items()} if isinstance(obs, dict) else obs[:n]
+        return {k: v[pick] for k, v in obs.items()} if isinstance(obs, dict) else obs[pick]
 
     return Batch(
         obs=cut(batch.obs),
-        action=batch.action[:n],
-        reward=batch.reward[:n],
+        action=batch.action[pick],
+        reward=batch.reward[pick],
         next_obs=cut(batch.next_obs),
-        terminated=batch.terminated[:n],
-        env_index=batch.env_index[:n],
-        slot=batch.slot[:n],
-        weight=None if batch.weight is None else batch.weight[:n],
-        discount=None if batch.discount is None else batch.discount[:n],
+        terminated=batch.terminated[pick],
+        env_index=batch.env_index[at],
+        slot=batch.slot[at],
+        weight=None if batch.weight is None else batch.weight[pick],
+        discount=None if batch.discount is None else batch.discount[pick],
     )
 
 
@@ -110,6 +121,7 @@ class Imagination:
         self.start_mean: torch.Tensor | None = None
         self.start_std: torch.Tensor | None = None
         self.refreshed_at: int | None = None  # env step of the last refresh
+        self.pool: Batch | None = None  # the model buffer: rolled, not yet used (module doc, 3)
 
     def due(self, env_step: int) -> bool:
         last = self.refreshed_at
@@ -151,6 +163,22 @@ class Imagination:
         rollout = self.world_model.imagine(obs, policy, horizon, start=z0, restart=self.starts)
         return _rows(rollout, n)
 
+    def draw(
+        self, policy: Policy, n: int, env_step: int, real_obs: Callable[[], Observation]
+    ) -> Batch:
+        """``n`` imagined transitions from the model buffer, which one rollout of
+        ``rollout_every`` · n (from starts refreshed if due) refills when it runs short."""
+        pool = self.pool
+        if pool is None or len(pool) < n:
+            self.maybe_refresh(env_step, real_obs)
+            every = self.config.rollout_every
+            fresh = self.transitions(policy, n * every)
+            if every > 1:  # a batch takes rows of every depth and trajectory, not one step's
+                fresh = _rows(fresh, torch.from_numpy(self.rng.permutation(len(fresh))))
+            pool = fresh if pool is None or len(pool) == 0 else concat_batches(pool, fresh)
+        self.pool = _rows(pool, slice(n, None))
+        return _rows(pool, n)
+
     def augment(self, real: Batch, policy: Policy, batch_size: int) -> Batch:
         """``real`` (≥ B − n rows) plus n imagined rows: a batch of ``batch_size`` (line 13)."""
         n = imagined_count(batch_size, self.config.imagined_share)
@@ -165,6 +193,7 @@ class Imagination:
             "start_mean": self.start_mean,
             "start_std": self.start_std,
             "refreshed_at": self.refreshed_at,
+            "pool": None if self.pool is None else _pool_state(self.pool),
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -172,3 +201,21 @@ class Imagination:
         self.start_mean = state["start_mean"]
         self.start_std = state["start_std"]
         self.refreshed_at = state["refreshed_at"]
+        pool = state.get("pool")  # absent from checkpoints written before the model buffer
+        self.pool = None if pool is None else _pool_from_state(pool)
+
+
+def _pool_state(pool: Batch) -> dict[str, Any]:
+    """The model buffer's tensors (its rows are all imagined: no slots to save)."""
+    return {
+        "obs": pool.obs,
+        "action": pool.action,
+        "reward": pool.reward,
+        "next_obs": pool.next_obs,
+        "terminated": pool.terminated,
+    }
+
+
+def _pool_from_state(state: dict[str, Any]) -> Batch:
+    marker = np.full(len(state["action"]), IMAGINED, dtype=np.int64)
+    return Batch(**state, env_index=marker, slot=marker.copy())

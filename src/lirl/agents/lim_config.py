@@ -27,7 +27,10 @@ class LIMConfig:
     from one of them. ``train_every`` spaces the world model's training steps:
     one per ``train_every`` SAC updates (Algorithm 1, line 17, has one per
     update; 1 is that reading). The default is ours, chosen by measured
-    throughput (docs/paper-notes.md, docs/benchmarks.md).
+    throughput (docs/paper-notes.md, docs/benchmarks.md). ``rollout_every`` spaces
+    imagination the same way: one rollout of ``rollout_every`` batches' worth of
+    imagined transitions into a model buffer, which each batch then draws its
+    γ_im share from (MBPO, Janner et al. 2019); 1 rolls afresh for every batch.
     """
 
     # Paper §3.3.
@@ -52,6 +55,9 @@ class LIMConfig:
     # SAC updates per world-model step; 4 chosen by measured env steps/s (docs/benchmarks.md,
     # "LIRL speed"); Algorithm 1 has 1 (docs/paper-notes.md).
     train_every: int = 4
+    # Batches per imagination rollout (a model buffer, as MBPO's); chosen by measured
+    # throughput (docs/benchmarks.md, "LIRL speed"); 1: a fresh rollout per batch.
+    rollout_every: int = 8
 
     def __post_init__(self) -> None:
         for name in (
@@ -67,6 +73,7 @@ class LIMConfig:
             "sequence_batch",
             "start_pool",
             "train_every",
+            "rollout_every",
         ):
             _positive_int(f"lim.{name}", getattr(self, name))
         _unit("lim.imagined_share", self.imagined_share)

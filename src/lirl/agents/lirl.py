@@ -13,8 +13,9 @@ Algorithm 1, line by line, and where each line lives:
     each real row with its window of the K steps that follow
     (:mod:`lirl.agents.windows`).
 13. augment B with imagined experiences — :class:`~lirl.agents.imagination.Imagination`
-    fills round(γ_im·B) rows (γ_im = 0.3), rolled T = 5 steps from starts refreshed
-    every τ_update = 10 env steps (counted by :meth:`LIRL.observe`).
+    fills round(γ_im·B) rows (γ_im = 0.3) from its model buffer, rolled T = 5 steps
+    every ``lim.rollout_every`` batches from starts refreshed every τ_update = 10 env
+    steps (counted by :meth:`LIRL.observe`).
 14. retrieve memories — inside the encoder: m_t is part of s_t for every row.
 15. adaptive n-step returns — :class:`~lirl.agents.mspl.AdaptiveNStep` as SAC's ``target_fn``.
 16. update Q_θ1, Q_θ2, V_ψ, π_φ, α — :meth:`lirl.agents.sac.SAC.update`, unchanged.
@@ -224,10 +225,12 @@ class LirlSampler:
         if imagination is None:
             return batch
         lim = imagination.config
-        imagination.maybe_refresh(
-            agent.env_steps, lambda: self.uniform.sample(buffer, lim.start_pool, device).obs
+        imagined = imagination.draw(
+            sac_policy(agent.sac),
+            batch_size - real,
+            agent.env_steps,
+            lambda: self.uniform.sample(buffer, lim.start_pool, device).obs,
         )
-        imagined = imagination.transitions(sac_policy(agent.sac), batch_size - real)
         batch = concat_batches(batch, imagined)
         if agent.world_model_due():
             batch.sequences = self.sequences.sample(

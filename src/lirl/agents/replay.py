@@ -332,8 +332,9 @@ class UniformSampler:
         """
         if len(buffer) == 0:
             raise ValueError("cannot sample from an empty replay buffer")
-        env_parts: list[np.ndarray] = []
-        slot_parts: list[np.ndarray] = []
+        # Seeded with an empty part: a draw of 0 (MAER's binomial split can ask for it) is valid.
+        env_parts: list[np.ndarray] = [np.empty(0, dtype=np.int64)]
+        slot_parts: list[np.ndarray] = [np.empty(0, dtype=np.int64)]
         need = count
         top = int(buffer.filled.max())
         # Invalid slots (one per episode end, one per env head) are rare: rejection is cheap.

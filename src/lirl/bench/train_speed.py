@@ -10,6 +10,13 @@ from the run's own replay and one batched ``act`` are counted with
 ``torch.utils.flop_counter.FlopCounterMode``; a square fp32 matmul, timed before
 and after in the same process on the same device and thread count, gives the
 machine's rate to compare the achieved rate with.
+
+A run of hours trains on a replay of 10⁴–10⁵ steps, and LIRL's cost depends on it
+(MSPL's windows overlap less in a large replay, so its target encodes more
+distinct observations). :func:`prefill` puts that replay in place before the
+clock starts: random-action env steps stored by the loop itself, then, for an
+agent with a world model, world-model training steps on it, so the termination
+head that shapes imagination is no longer the untrained one.
 """
 
 from __future__ import annotations
@@ -27,7 +34,7 @@ import torch
 from torch.utils.flop_counter import FlopCounterMode
 
 from lirl.agents.config import RunConfig
-from lirl.agents.replay import UniformSampler
+from lirl.agents.replay import SequenceSampler, UniformSampler
 from lirl.agents.training import Run, build_run, learn
 
 
@@ -42,6 +49,7 @@ class _UpdateMeter:
         self.seconds = 0.0
         self.first_seconds: float | None = None
         self.start_time: float | None = None
+        self.start_cpu = 0.0  # process CPU seconds at start_time
         self.start_step = 0
 
     def __call__(self, *args: Any, **kwargs: Any) -> dict[str, float]:
@@ -52,6 +60,7 @@ class _UpdateMeter:
         if self.first_seconds is None:
             self.first_seconds = end - now
             self.start_time, self.start_step = end, self.run.state.step
+            self.start_cpu = time.process_time()
         else:
             self.seconds += end - now
             self.count += 1
@@ -99,21 +108,78 @@ def bench_config(config: RunConfig, seconds: float) -> RunConfig:
     )
 
 
-def run(config: RunConfig, seconds: float, out_dir: Path | None = None) -> dict[str, Any]:
-    """Run the training loop of ``config`` for ``seconds`` and report its throughput."""
+def prefill(training: Run, steps: int, world_model_steps: int = 0) -> None:
+    """Store ``steps`` random-action env steps in the replay, untimed and with no update;
+    then ``world_model_steps`` world-model training steps on it (agents with one).
+
+    The steps are the loop's own (:func:`learn` with ``learning_starts`` beyond them), so
+    the agent hears of each (LIRL's priorities, memory writes). The envs' open episodes
+    then end as truncations, as on a resume, and the timed loop starts with fresh envs.
+    """
+    if steps < 0 or world_model_steps < 0:
+        raise ValueError(
+            f"--prefill and --world-model-warmup must be ≥ 0, got {steps}, {world_model_steps}"
+        )
+    if world_model_steps and not steps:
+        raise ValueError("--world-model-warmup trains on the prefilled replay: give --prefill")
+    if not steps:
+        return
+    timed = training.config
+    training.config = replace(
+        timed, total_steps=steps, learning_starts=steps + timed.n_envs, max_seconds=None
+    )
+    learn(training)
+    training.config = timed
+    assert training.buffer is not None
+    pending = training.buffer.truncate_pending()
+    if hasattr(training.agent, "reset_noise"):
+        training.agent.reset_noise(pending)
+    model = getattr(training.agent, "world_model", None)
+    if model is None or not world_model_steps:
+        return
+    sequences = SequenceSampler(np.random.default_rng(timed.seed))
+    lim = model.config
+    for _ in range(world_model_steps):
+        batch = sequences.sample(
+            training.buffer, lim.sequence_batch, lim.sequence_length, training.device
+        )
+        model.train_step(batch)
+
+
+def run(
+    config: RunConfig,
+    seconds: float,
+    out_dir: Path | None = None,
+    prefill_steps: int = 0,
+    world_model_steps: int = 0,
+) -> dict[str, Any]:
+    """Run the training loop of ``config`` for ``seconds`` and report its throughput,
+    after :func:`prefill` of ``prefill_steps`` and ``world_model_steps``."""
     if config.agent == "ppo":
         raise ValueError("lirl bench train measures off-policy agents (replay updates), not ppo")
     with tempfile.TemporaryDirectory(prefix="lirl-bench-") as scratch:
         training = build_run(bench_config(config, seconds), Path(out_dir or scratch))
+        prefill(training, prefill_steps, world_model_steps)
+        assert training.buffer is not None  # off-policy
+        replay_before = len(training.buffer)
         matmul_before = matmul_gflops(training.device)
         meter = _UpdateMeter(training)
         training.agent.update = meter
         start = time.perf_counter()
         learn(training)
-        end = time.perf_counter()
+        end, cpu = time.perf_counter(), time.process_time()
         training.agent.update = meter.inner
         matmul_after = matmul_gflops(training.device)
-        return _report(training, meter, start, end, (matmul_before, matmul_after))
+        report = _report(training, meter, start, end, (matmul_before, matmul_after))
+        report |= {
+            # The steadier figure on a shared machine: a process waiting for a core uses none.
+            "cpu_ms_per_update": 1e3 * (cpu - meter.start_cpu) / max(meter.count, 1),
+            "prefill": prefill_steps,
+            "world_model_warmup": world_model_steps,
+            "replay_at_start": replay_before,
+            "replay_at_end": len(training.buffer),
+        }
+        return report
 
 
 def _report(

@@ -26,6 +26,21 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     add_run_arguments(train)
     train.add_argument("--seconds", type=float, default=120.0, help="wall time of the loop")
+    train.add_argument(
+        "--prefill",
+        type=int,
+        default=0,
+        metavar="N",
+        help="store N random env steps in the replay before the clock starts (a long run's "
+        "replay; default 0)",
+    )
+    train.add_argument(
+        "--world-model-warmup",
+        type=int,
+        default=0,
+        metavar="N",
+        help="with --prefill: N untimed world-model steps on the prefilled replay (lirl, mb-i)",
+    )
     train.add_argument("--json", action="store_true", help="print one JSON object")
     train.set_defaults(func=run_train)
 
@@ -46,7 +61,13 @@ def run_train(args: argparse.Namespace) -> int:
     from lirl.bench.train_speed import run
     from lirl.commands.train import build_config
 
-    _print(run(build_config(args), args.seconds), args.json)
+    result = run(
+        build_config(args),
+        args.seconds,
+        prefill_steps=args.prefill,
+        world_model_steps=args.world_model_warmup,
+    )
+    _print(result, args.json)
     return 0
 
 
