@@ -27,7 +27,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from lirl.agents import imagination, mspl, replay, sac, state_encoder, world_model
+from lirl.agents import encoder, imagination, memory, mspl, replay, sac, state_encoder, world_model
 from lirl.agents import lirl as lirl_agent
 from lirl.agents.lim_config import LIMConfig
 from lirl.agents.training import build_run, learn
@@ -46,6 +46,8 @@ PARTS: list[tuple[Any, str, str]] = [
     (replay.SequenceSampler, "sample", "world-model sequences"),
     (state_encoder.AugmentedEncoder, "forward", "augmented encoder passes"),
     (world_model.WorldModel, "posterior", "world-model posterior passes"),
+    (encoder.MapLidarEncoder, "forward", "map encoder passes (φ, φ̄ and q_φ's CNN)"),
+    (memory.AttentionMemory, "forward", "memory reads"),
     (lirl_agent.LIRL, "act", "acting"),
 ]
 

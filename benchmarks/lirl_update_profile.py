@@ -104,6 +104,7 @@ def main() -> None:
             x = TargetInputs(
                 batch, s.target_encoder(batch.next_obs), s.actor, s.target_critic, s.value,
                 s.target_value, s.alpha, s.config.gamma, target_encoder=s.target_encoder,
+                features=s.encoder(batch.obs), critic=s.critic,
             )  # fmt: skip
             agent.mspl(x)  # type: ignore[misc]
 

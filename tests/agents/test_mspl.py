@@ -60,13 +60,13 @@ def test_a_window_holds_each_observation_it_needs_once() -> None:
     for row, (start, length) in enumerate(zip(slot, window.length.tolist(), strict=True)):
         for k in range(6):
             at = int(window.index[row, k])
-            if k == 1 or k > length:  # o_{t+1} is the batch's next_obs; past L is never read
+            if k <= 1 or k > length:  # o_t, o_{t+1}: the batch's obs, next_obs; past L: unread
                 assert at == -1
             else:
                 assert stored[at] == buffer.obs[""][0, start + k, 0]
-    # 24 needed entries (o_{t+1} aside) over episode 1's slots 0..4 (final obs in 4) and
-    # episode 2's 5..11: 12 distinct observations, each encoded once.
-    assert int((window.index >= 0).sum()) == 24 and len(stored) == 12
+    # 18 needed entries (o_t and o_{t+1} aside) over episode 1's slots 2..4 (final obs in 4)
+    # and episode 2's 7..11: 8 distinct observations, each encoded once.
+    assert int((window.index >= 0).sum()) == 18 and len(stored) == 8
 
 
 def test_values_from_the_distinct_observations_equal_encoding_every_step() -> None:
@@ -81,23 +81,28 @@ def test_values_from_the_distinct_observations_equal_encoding_every_step() -> No
         values = target.step_values(x, x.batch.window)  # type: ignore[arg-type]
         for row, start in enumerate(slot.tolist()):
             length = int(x.batch.window.length[row])  # type: ignore[union-attr]
-            steps = torch.from_numpy(buffer.obs[""][0, start : start + length + 1])
+            steps = torch.from_numpy(buffer.obs[""][0, start + 1 : start + length + 1])
             plain = sac.target_value(sac.target_encoder(steps))
-            assert torch.allclose(values[row, : length + 1], plain, atol=1e-6)
+            assert torch.allclose(values[row, :length], plain, atol=1e-6)
+        # V(s_t): the online V on the online features of o_t, not the target networks'.
+        sac.value.net[-1].bias.add_(1.0)  # online and target apart, as after updates
+        online = sac.value(sac.encoder(x.batch.obs))
+        assert torch.equal(target.state_value(x, len(slot)), online)
+        assert not torch.allclose(online, sac.target_value(sac.target_encoder(x.batch.obs)))
 
 
 def make_target(**overrides: object) -> tuple[AdaptiveNStep, SAC]:
     config = LirlConfig(horizon=5, **overrides)  # type: ignore[arg-type]
     sac = SAC(BOX, 1, SACConfig(hidden=(4,), gamma=GAMMA, q_target="value"))
-    # b(s) = obs value: V̄ := identity on the flat encoder's one feature.
-    target_value = sac.target_value.net[-1]
+    # b(s) = obs value: V̄ and V := identity on the flat encoder's one feature.
     with torch.no_grad():
-        for layer in sac.target_value.net:
-            if isinstance(layer, torch.nn.Linear):
-                layer.weight.zero_()
-                layer.bias.zero_()
-        sac.target_value.net[0].weight[0, 0] = 1.0
-        target_value.weight[0, 0] = 1.0
+        for head in (sac.value, sac.target_value):
+            for layer in head.net:
+                if isinstance(layer, torch.nn.Linear):
+                    layer.weight.zero_()
+                    layer.bias.zero_()
+            head.net[0].weight[0, 0] = 1.0
+            head.net[-1].weight[0, 0] = 1.0
     return AdaptiveNStep(config, 1, 40, lambda x, f: x.target_value(f)), sac
 
 
@@ -108,6 +113,7 @@ def inputs_for(sac: SAC, buffer: ReplayBuffer, slot: np.ndarray, horizon: int = 
     return TargetInputs(
         batch, batch.next_obs, sac.actor, sac.target_critic, sac.value, sac.target_value,
         sac.alpha, GAMMA, target_encoder=sac.target_encoder,
+        features=sac.encoder(batch.obs).detach(), critic=sac.critic,
     )  # fmt: skip
 
 

@@ -3,15 +3,18 @@
 For each real transition of a batch, with its :class:`~lirl.agents.windows.Window`
 of the L ≤ K steps that follow it in its own episode (K = 5, §4.2):
 
-1. b(s_{t+k}) for k = 0..L with the *target* encoder and the bootstrap b of
+1. b̄(s_{t+k}) for k = 1..L with the *target* encoder and the bootstrap b of
    the configured SAC target (:data:`~lirl.agents.sac_targets.BOOTSTRAPS`):
    V in §3.4's formulas is the state value SAC's critic regresses towards, so
    n = 1 gives exactly SAC's one-step target. One encoder pass covers the
    window's distinct observations (:class:`~lirl.agents.windows.Window`), o_{t+1}'s
    features are the ones SAC already computed, and one bootstrap pass covers both.
-2. G^(n) = Σ_{k<n} γ^k r_{t+k} + γ^n b(s_{t+n}) for n = 1..L (no bootstrap
+2. G^(n) = Σ_{k<n} γ^k r_{t+k} + γ^n b̄(s_{t+n}) for n = 1..L (no bootstrap
    after a termination; n > L is not offered: returns stop at episode ends).
-3. δ^(n) = G^(n) − b(s_t).
+3. δ^(n) = G^(n) − b(s_t), V(s_t) the *online* networks' value on the features
+   SAC's update computed for o_t (the TD error's usual convention: the current
+   estimate of s_t against targets of its successors; and o_t needs no second
+   encoder pass — docs/paper-notes.md).
 4. U ← (1 − β_U) U + β_U |δ^(1)|, β_U = 0.1, kept per experience (replay slot),
    updated each time it is sampled, reset when its slot is overwritten.
 5. n_t = argmin_n |δ^(n)| + λ U (n − 1) — the penalty grows with n (issue 8:
@@ -72,15 +75,23 @@ class AdaptiveNStep:
         self.uncertainty[np.arange(len(written)), written] = 0.0
 
     def step_values(self, x: TargetInputs, window: Window) -> torch.Tensor:
-        """b(s_t) … b(s_{t+K}), (B, K + 1), from one target-encoder pass over the window's
+        """b̄(s_{t+1}) … b̄(s_{t+K}), (B, K), from one target-encoder pass over the window's
         distinct observations and one bootstrap pass; o_{t+1}'s features are SAC's own
-        ``next_features``. Past L each row holds its b(s_{t+1}), which no return reads."""
+        ``next_features``. Past L each row holds its b̄(s_{t+1}), which no return reads."""
         assert x.target_encoder is not None
         rows = len(window)
         encoded = x.target_encoder(window.obs)
         values = self.bootstrap(x, torch.cat([encoded, x.next_features[:rows]]))
         own_next = len(encoded) + torch.arange(rows, device=values.device)
-        return values[torch.where(window.index >= 0, window.index, own_next[:, None])]
+        index = window.index[:, 1:]
+        return values[torch.where(index >= 0, index, own_next[:, None])]
+
+    def state_value(self, x: TargetInputs, rows: int) -> torch.Tensor:
+        """V(s_t) of the first ``rows`` rows: the bootstrap on the online networks and
+        the online features SAC's update already computed for o_t (step 3)."""
+        if x.features is None:
+            raise ValueError("MSPL's V(s_t) needs the online features of o_t")
+        return self.bootstrap(x.online(), x.features[:rows])
 
     @torch.no_grad()
     def __call__(self, x: TargetInputs) -> torch.Tensor:
@@ -89,8 +100,8 @@ class AdaptiveNStep:
             raise ValueError("MSPL needs the batch's window and the target encoder")
         rows = len(window)
         values = self.step_values(x, window)
-        returns = n_step_returns(window.reward, window.terminated, values[:, 1:], x.gamma)
-        delta = returns - values[:, :1]
+        returns = n_step_returns(window.reward, window.terminated, values, x.gamma)
+        delta = returns - self.state_value(x, rows)[:, None]
         env, slot = x.batch.env_index[:rows], x.batch.slot[:rows]
         u = (1.0 - self.rate) * self.uncertainty[env, slot] + self.rate * (
             delta[:, 0].abs().cpu().numpy()

@@ -128,6 +128,8 @@ class SAC:
                 alpha=alpha,
                 gamma=self.config.gamma,
                 target_encoder=self.target_encoder,
+                features=features.detach(),
+                critic=self.critic,
             )
             y = (target_fn or self.target_fn)(inputs)
         q = self.critic(features, batch.action)

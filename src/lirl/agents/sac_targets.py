@@ -14,7 +14,7 @@ configured one-step target.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import torch
 from torch import nn
@@ -34,6 +34,15 @@ class TargetInputs:
     alpha: torch.Tensor  # detached
     gamma: float
     target_encoder: nn.Module | None = None  # for targets that encode more than o_{t+1} (MSPL)
+    features: torch.Tensor | None = None  # the online encoder on o_t, detached (MSPL's V(s_t))
+    critic: EnsembleQ | None = None  # the online critic (MSPL's V(s_t))
+
+    def online(self) -> TargetInputs:
+        """These inputs with the online critic and V in the target ones' places, so a
+        bootstrap b gives its online counterpart (MSPL's V(s_t))."""
+        if self.critic is None:
+            raise ValueError("the online value of s_t needs the online critic")
+        return replace(self, target_critic=self.critic, target_value=self.value)
 
     def discount(self) -> torch.Tensor:
         d = self.batch.discount

@@ -29,11 +29,11 @@ class Window:
     episode and are still stored. Entries past ``length`` are whatever the ring
     holds there: mask them, never use them.
 
-    ``obs`` holds each distinct observation of o_t, o_{t+2} … o_{t+L} over all B
-    rows once, shape (U, …), and ``index`` (B, K + 1) names the row of ``obs``
-    that is o_{t+k}. It is −1 for o_{t+1} (the batch's own ``next_obs``, which
-    SAC encodes anyway) and past L (never needed), so an n-step estimator encodes
-    no observation twice and none it cannot use.
+    ``obs`` holds each distinct observation of o_{t+2} … o_{t+L} over all B rows
+    once, shape (U, …), and ``index`` (B, K + 1) names the row of ``obs`` that is
+    o_{t+k}. It is −1 for o_t and o_{t+1} (the batch's own ``obs`` and
+    ``next_obs``, which SAC encodes anyway) and past L (never needed), so an
+    n-step estimator encodes no observation twice and none it cannot use.
     """
 
     obs: Observation  # (U, ...)
@@ -73,7 +73,7 @@ def gather_window(
     steps = (env[:, None], slots[:, :horizon])
     length = window_lengths(buffer, env, slot, horizon)
     k = np.arange(horizon + 1)
-    needed = (k == 0) | ((k >= 2) & (k <= length[:, None]))
+    needed = (k >= 2) & (k <= length[:, None])
     # One key per stored observation; np.unique gives each once and every row its place.
     keys, where = np.unique((env[:, None] * buffer.slots + slots)[needed], return_inverse=True)
     index = np.full(slots.shape, -1, dtype=np.int64)
