@@ -57,7 +57,9 @@ def main() -> None:
     add_run_arguments(parser)
     parser.add_argument("--seconds", type=float, default=45.0)
     parser.add_argument("--train-every", type=int, help="lim.train_every (default: LIMConfig's)")
-    parser.add_argument("--rollout-every", type=int, help="lim.rollout_every (default: LIMConfig's)")
+    parser.add_argument(
+        "--rollout-every", type=int, help="lim.rollout_every (default: LIMConfig's)"
+    )
     parser.add_argument("--prefill", type=int, default=0, help="random env steps stored first")
     parser.add_argument("--world-model-warmup", type=int, default=0, help="then world-model steps")
     args = parser.parse_args()

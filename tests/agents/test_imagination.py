@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import io
+import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -154,3 +156,53 @@ def test_imagination_state_round_trips(imagination: Imagination) -> None:
     b = other.transitions(lambda o: torch.zeros(len(o["lidar"]), 2), 5)
     assert isinstance(a.next_obs, dict) and isinstance(b.next_obs, dict)
     assert torch.equal(a.next_obs["maps"], b.next_obs["maps"])
+
+
+def test_the_model_buffer_rolls_every_k_th_draw_and_uses_each_transition_once() -> None:
+    model = WorldModel(MAP_SPACE, 2, SMALL)
+    imagination = Imagination(model, np.random.default_rng(0), replace(SMALL, rollout_every=4))
+    acting = policy()
+    rolled: list[int] = []
+
+    def counted(obs: dict[str, torch.Tensor]) -> torch.Tensor:
+        rolled.append(len(obs["lidar"]))
+        return acting(obs)  # type: ignore[operator]
+
+    fetched: list[int] = []
+
+    def real(step: int) -> dict[str, torch.Tensor]:
+        fetched.append(step)
+        return map_obs(SMALL.start_pool, step)
+
+    n = imagined_count(128, 0.3)
+    draws = [imagination.draw(counted, n, 2 * i, lambda i=i: real(2 * i)) for i in range(9)]
+    assert all(len(b) == n and np.all(is_imagined(b)) for b in draws)  # the exact share
+    # One rollout of 4·n transitions (⌈4n / T⌉ rows, T steps) per four draws: draws 0, 4, 8
+    # (env steps 0, 8, 16). Each rollout starts from latents at most τ_update = 10 env
+    # steps old: step 8 keeps step 0's starts, step 16 refreshes them.
+    assert rolled == [math.ceil(4 * n / SMALL.horizon)] * SMALL.horizon * 3
+    assert fetched == [0, 16]
+    # No transition of a rollout is handed out twice.
+    first = torch.cat([b.reward for b in draws[:4]])
+    assert len(torch.unique(first)) == 4 * n
+
+
+def test_the_model_buffer_survives_a_checkpoint() -> None:
+    model = WorldModel(MAP_SPACE, 2, SMALL)
+    config = replace(SMALL, rollout_every=3)
+    imagination = Imagination(model, np.random.default_rng(0), config)
+    imagination.draw(policy(), 5, 0, lambda: map_obs(SMALL.start_pool, 0))  # 10 rows left
+    saved = io.BytesIO()
+    torch.save(imagination.state_dict(), saved)
+    saved.seek(0)
+    other = Imagination(model, np.random.default_rng(0), config)
+    other.load_state_dict(torch.load(saved, weights_only=True))
+    never = lambda o: pytest.fail("a draw from a full model buffer must not roll")  # noqa: E731
+    a, b = imagination.draw(never, 5, 2, map_obs), other.draw(never, 5, 2, map_obs)  # type: ignore[arg-type]
+    assert torch.equal(a.reward, b.reward) and np.all(is_imagined(b))
+    assert isinstance(a.next_obs, dict) and isinstance(b.next_obs, dict)
+    assert torch.equal(a.next_obs["maps"], b.next_obs["maps"])
+    state = imagination.state_dict()
+    state.pop("pool")  # a checkpoint written before the model buffer
+    other.load_state_dict(state)
+    assert other.pool is None

@@ -273,4 +273,11 @@ def test_a_lirl_run_stores_its_world_model_settings_and_an_older_run_keeps_its_s
     older = config_to_dict(config)
     older["lim"] = None  # a config.json written before the LIM settings were stored
     restored = config_from_dict(older).lim
-    assert restored is not None and restored.train_every == 1
+    assert restored is not None and restored.train_every == 1 and restored.rollout_every == 1
+    # Saved before lim.rollout_every: imagination rolled afresh for every batch.
+    without = config_to_dict(config)
+    del without["lim"]["rollout_every"]
+    kept = config_from_dict(without).lim
+    assert (
+        kept is not None and kept.rollout_every == 1 and kept.train_every == config.lim.train_every
+    )

@@ -52,12 +52,13 @@ class LIMConfig:
     sequence_length: int = 5
     sequence_batch: int = 16
     start_pool: int = 256
-    # SAC updates per world-model step; 4 chosen by measured env steps/s (docs/benchmarks.md,
-    # "LIRL speed"); Algorithm 1 has 1 (docs/paper-notes.md).
-    train_every: int = 4
-    # Batches per imagination rollout (a model buffer, as MBPO's); chosen by measured
-    # throughput (docs/benchmarks.md, "LIRL speed"); 1: a fresh rollout per batch.
-    rollout_every: int = 8
+    # SAC updates per world-model step; 8 chosen by measured CPU time per update on a
+    # 10k-step replay (docs/benchmarks.md, "LIRL speed"); Algorithm 1 has 1
+    # (docs/paper-notes.md).
+    train_every: int = 8
+    # Batches per imagination rollout (a model buffer, as MBPO's); chosen the same way;
+    # 1: a fresh rollout per batch.
+    rollout_every: int = 16
 
     def __post_init__(self) -> None:
         for name in (
