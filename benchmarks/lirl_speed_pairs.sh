@@ -4,18 +4,27 @@
 # to the neighbours is read (the machine is shared). One JSON line per run, with "variant".
 #
 #   benchmarks/lirl_speed_pairs.sh OUT.jsonl ROUNDS [BEFORE_SRC]
+#   PREFILL=10000 WARMUP=300 benchmarks/lirl_speed_pairs.sh OUT.jsonl 2   # a long run's replay
 #
 # BEFORE_SRC: the src/ of an older checkout (git archive c6cfbf1 src | tar -x -C /tmp/old),
-# run as "before" beside this tree's LIRL ("after").
+# run as "before" beside this tree's LIRL ("after"). PREFILL random env steps are stored
+# and WARMUP world-model steps taken (LIRL) before each run's clock starts (`--prefill`,
+# `--world-model-warmup`; the BEFORE_SRC must know them). EXTRA: more flags for every run.
 set -euo pipefail
 out=$1
 rounds=$2
 before=${3:-}
 here=$(cd "$(dirname "$0")/.." && pwd)
+long=()
+if [ "${PREFILL:-0}" -gt 0 ]; then
+  long=(--prefill "$PREFILL" --world-model-warmup "${WARMUP:-0}")
+fi
 
 bench() {  # variant, src folder, agent
+  # shellcheck disable=SC2086  # EXTRA is a list of flags
   PYTHONPATH=$2 python -m lirl.cli bench train --agent "$3" --scenario office --seconds 45 \
-    --learning-starts 300 --json | sed "s/^{/{\"variant\": \"$1\", /" >>"$out"
+    --learning-starts 300 "${long[@]}" ${EXTRA:-} --json |
+    sed "s/^{/{\"variant\": \"$1\", /" >>"$out"
 }
 
 bench sac "$here/src" sac

@@ -191,7 +191,9 @@ def _parts(config: RunConfig) -> _Parts:
         mirror = _mirror(config, env)
         if config.compile:
             # Only the loss graph: the optimiser step and Polyak update are already fused.
-            agent.losses = torch.compile(agent.losses)
+            # LIRL's is its SAC core's (MSPL's target inside; the world model's step is not).
+            core = getattr(agent, "sac", agent)
+            core.losses = torch.compile(core.losses)
         buffer = None
         if config.agent != "ppo":
             buffer = ReplayBuffer(
