@@ -77,7 +77,7 @@ def test_prefill_stores_random_steps_and_trains_the_world_model_before_any_updat
     tmp_path: Path,
 ) -> None:
     training = build_run(bench_config(tiny("lirl", lim=small_lim()), 60.0), tmp_path)
-    prefill(training, 64, world_model_steps=3)
+    assert prefill(training, 64, world_model_steps=3) == 3
     agent, buffer = training.agent, training.buffer
     assert buffer is not None and len(buffer) == 64 and training.state.step == 64
     assert agent.env_steps == 64  # the agent heard of each step (priorities, memory)
@@ -91,9 +91,10 @@ def test_bench_train_reports_the_prefilled_replay_and_refuses_a_warmup_without_i
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     args = small_run(tiny_room(tmp_path))
-    assert main([*args, "--prefill", "32"]) == 0
+    assert main([*args, "--prefill", "32", "--world-model-warmup", "5"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["prefill"] == result["replay_at_start"] == 32
+    assert result["world_model_warmup"] == 0  # SAC has no world model to warm up
     assert result["replay_at_end"] >= 32 + result["env_steps"]
     assert main([*args, "--world-model-warmup", "5"]) == 2
     assert "--prefill" in capsys.readouterr().err

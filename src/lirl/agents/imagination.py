@@ -206,13 +206,18 @@ class Imagination:
 
 
 def _pool_state(pool: Batch) -> dict[str, Any]:
-    """The model buffer's tensors (its rows are all imagined: no slots to save)."""
-    return {
+    """The model buffer's tensors (its rows are all imagined: no slots to save), copied:
+    they are views into the whole rollout, whose used rows a checkpoint need not hold."""
+    parts = {
         "obs": pool.obs,
         "action": pool.action,
         "reward": pool.reward,
         "next_obs": pool.next_obs,
         "terminated": pool.terminated,
+    }
+    return {
+        k: {n: t.clone() for n, t in v.items()} if isinstance(v, dict) else v.clone()
+        for k, v in parts.items()
     }
 
 

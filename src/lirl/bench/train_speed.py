@@ -108,9 +108,10 @@ def bench_config(config: RunConfig, seconds: float) -> RunConfig:
     )
 
 
-def prefill(training: Run, steps: int, world_model_steps: int = 0) -> None:
+def prefill(training: Run, steps: int, world_model_steps: int = 0) -> int:
     """Store ``steps`` random-action env steps in the replay, untimed and with no update;
-    then ``world_model_steps`` world-model training steps on it (agents with one).
+    then ``world_model_steps`` world-model training steps on it (agents with one);
+    returns how many world-model steps it took.
 
     The steps are the loop's own (:func:`learn` with ``learning_starts`` beyond them), so
     the agent hears of each (LIRL's priorities, memory writes). The envs' open episodes
@@ -123,7 +124,7 @@ def prefill(training: Run, steps: int, world_model_steps: int = 0) -> None:
     if world_model_steps and not steps:
         raise ValueError("--world-model-warmup trains on the prefilled replay: give --prefill")
     if not steps:
-        return
+        return 0
     timed = training.config
     training.config = replace(
         timed, total_steps=steps, learning_starts=steps + timed.n_envs, max_seconds=None
@@ -136,7 +137,7 @@ def prefill(training: Run, steps: int, world_model_steps: int = 0) -> None:
         training.agent.reset_noise(pending)
     model = getattr(training.agent, "world_model", None)
     if model is None or not world_model_steps:
-        return
+        return 0
     sequences = SequenceSampler(np.random.default_rng(timed.seed))
     lim = model.config
     for _ in range(world_model_steps):
@@ -144,6 +145,7 @@ def prefill(training: Run, steps: int, world_model_steps: int = 0) -> None:
             training.buffer, lim.sequence_batch, lim.sequence_length, training.device
         )
         model.train_step(batch)
+    return world_model_steps
 
 
 def run(
@@ -159,7 +161,7 @@ def run(
         raise ValueError("lirl bench train measures off-policy agents (replay updates), not ppo")
     with tempfile.TemporaryDirectory(prefix="lirl-bench-") as scratch:
         training = build_run(bench_config(config, seconds), Path(out_dir or scratch))
-        prefill(training, prefill_steps, world_model_steps)
+        warmed = prefill(training, prefill_steps, world_model_steps)
         assert training.buffer is not None  # off-policy
         replay_before = len(training.buffer)
         matmul_before = matmul_gflops(training.device)
@@ -175,7 +177,7 @@ def run(
             # The steadier figure on a shared machine: a process waiting for a core uses none.
             "cpu_ms_per_update": 1e3 * (cpu - meter.start_cpu) / max(meter.count, 1),
             "prefill": prefill_steps,
-            "world_model_warmup": world_model_steps,
+            "world_model_warmup": warmed,  # 0 for an agent without a world model
             "replay_at_start": replay_before,
             "replay_at_end": len(training.buffer),
         }
