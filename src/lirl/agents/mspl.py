@@ -68,7 +68,20 @@ class AdaptiveNStep:
         self.fixed_n = config.fixed_n
         self.bootstrap = bootstrap
         self.uncertainty = np.zeros((n_envs, slots), dtype=np.float32)
-        self.stats: dict[str, float] = {}
+        # The latest sampling's chosen n and U, read as floats only by ``stats``: no
+        # Python float inside the update, which torch.compile would specialise on.
+        self.latest: tuple[torch.Tensor, np.ndarray] | None = None
+
+    @property
+    def stats(self) -> dict[str, float]:
+        """Mean chosen n and mean U of the latest sampling (``mspl/*`` metrics)."""
+        if self.latest is None:
+            return {}
+        chosen, u = self.latest
+        return {
+            "mspl/n_mean": float(chosen.float().mean()) + 1.0,
+            "mspl/uncertainty_mean": float(np.mean(u)),
+        }
 
     def forget(self, written: np.ndarray) -> None:
         """A new experience in slot ``written[e]`` of each env starts with U = 0."""
@@ -114,10 +127,7 @@ class AdaptiveNStep:
         else:
             chosen = window.length.clamp(max=self.fixed_n) - 1
         y = returns.gather(1, chosen[:, None]).squeeze(1)
-        self.stats = {
-            "mspl/n_mean": float(chosen.float().mean()) + 1.0,
-            "mspl/uncertainty_mean": float(u.mean()),
-        }
+        self.latest = (chosen, u)
         if rows == len(x.batch):
             return y
         rest = x.batch.reward[rows:] + x.discount()[rows:] * self.bootstrap(
