@@ -296,7 +296,8 @@ def test_a_lirl_run_stores_its_world_model_settings_and_an_older_run_keeps_its_s
     )
 
 
-def test_compile_wraps_the_sac_core_of_lirl(tmp_path: Path) -> None:
+@pytest.mark.filterwarnings("ignore:`torch.jit.script_method` is deprecated:DeprecationWarning")
+def test_compile_wraps_the_sac_core_of_lirl(tmp_path: Path) -> None:  # torch's own warning
     # LIRL has no loss graph of its own: --compile compiles its SAC core's (MSPL inside).
     run = build_run(replace(tiny("lirl", lirl=LirlConfig(lim=False)), compile=True), tmp_path)
     assert hasattr(run.agent.sac.losses, "_torchdynamo_orig_callable")
