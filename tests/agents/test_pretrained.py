@@ -92,8 +92,9 @@ def test_a_card_line_names_a_corpus_and_whether_actions_were_sampled() -> None:
             "episodes": 1,
             "stochastic": True,
         },
-        "summary": {"coverage": {"mean": 54.8}},
+        "summary": {"coverage": {"mean": 54.8}, "t95_min": {"mean": None}},
     }
     line = _summary(corpus)
     assert line.startswith("2 maps (a, b), seeds 0+1, sampled actions") and "coverage 54.8" in line
+    assert "t95_min not reached" in line  # a JSON null where no episode reached 95 %
     assert "mean action" in _summary({"config": {"env": {"map_path": "/maps/a.png"}}})

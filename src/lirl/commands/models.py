@@ -61,5 +61,6 @@ def _summary(result: dict[str, Any]) -> str:
     parts = [f"{world}, seeds {config.get('seed', '?')}+{config.get('episodes', '?')}, {policy}"]
     for key in ("coverage", "t95_min", "collisions_per_min"):
         if key in summary:
-            parts.append(f"{key} {summary[key]['mean']:.3g}")
+            mean = summary[key]["mean"]  # None where no episode reached it (t95)
+            parts.append(f"{key} {'not reached' if mean is None else f'{mean:.3g}'}")
     return "; ".join(parts)
