@@ -57,10 +57,16 @@ def test_the_room_demo_draws_a_room_for_the_learned_agent_s_own_robot(tmp_path: 
     train(replace(config, env_id="lirl/Coverage-v0", env_kwargs={"config": world.to_dict()}), run)
     out = tmp_path / "demo"
     assert main(["demo", "--scenario", "room", "--agent", str(run), "--out", str(out)]) == 0
-    shown = json.loads((out / "metrics.json").read_text())["world"]
+    first = json.loads((out / "metrics.json").read_text())
+    shown = first["world"]
     assert shown["robot"] == world.to_dict()["robot"]  # not the default map-file robot's 0.15 m
     assert shown["map_path"] == str(out / "room.png")
     room = read_map_file(out / "room.png")
     assert room.any() and not room.all()
-    assert main(["demo", "--scenario", "room", "--agent", str(run), "--out", str(out)]) == 0
+    argv = ["demo", "--scenario", "room", "--agent", str(run), "--out", str(out), "--stochastic"]
+    assert main(argv) == 0
     assert read_map_file(out / "room.png").tolist() == room.tolist()  # --seed draws the room
+    sampled = json.loads((out / "metrics.json").read_text())["episodes"]
+    length = {agent: e["path_length_m"] for agent, e in first["episodes"].items()}
+    assert sampled["spiral-stc"]["path_length_m"] == length["spiral-stc"]
+    assert sampled[str(run)]["path_length_m"] != length[str(run)]  # only the learned one samples

@@ -59,6 +59,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "--agent", help="learned agent: pretrained:NAME or a checkpoint (default: the shipped one)"
     )
     parser.add_argument("--planner", help="classical planner (default: the best for the world)")
+    parser.add_argument(
+        "--stochastic",
+        action="store_true",
+        help="the learned agent samples its actions as in training (seeded) instead of "
+        "taking its policy's mean, which can settle into a cycle on one spot",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("runs/demo"))
     parser.add_argument("--gif", action="store_true", help="also write each episode as a GIF")
@@ -156,6 +162,7 @@ def run(args: argparse.Namespace) -> int:
             seed=args.seed,
             path_png=args.out / f"{role}_path.png",
             video=args.out / f"{role}_episode.gif" if args.gif else None,
+            stochastic=args.stochastic and role == "learned",
         )
     plot_episode_curves(episodes, f"seed {args.seed}", args.out / "coverage.png")
     write_json(
