@@ -16,7 +16,7 @@ install: $(STAMP)
 
 demo: $(STAMP)
 	$(BIN)/lirl demo --out runs/demo
-	$(BIN)/lirl demo --scenario room --out runs/demo-room
+	$(BIN)/lirl demo --scenario room --stochastic --out runs/demo-room
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

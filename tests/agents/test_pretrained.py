@@ -98,3 +98,5 @@ def test_a_card_line_names_a_corpus_and_whether_actions_were_sampled() -> None:
     assert line.startswith("2 maps (a, b), seeds 0+1, sampled actions") and "coverage 54.8" in line
     assert "t95_min not reached" in line  # a JSON null where no episode reached 95 %
     assert "mean action" in _summary({"config": {"env": {"map_path": "/maps/a.png"}}})
+    partly = {"summary": {"t95_min": {"mean": 243.0, "n": 2, "not_reached": 10}}}
+    assert "t95_min 243 (2 reached, 10 did not)" in _summary(partly)

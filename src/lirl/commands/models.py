@@ -63,4 +63,7 @@ def _summary(result: dict[str, Any]) -> str:
         if key in summary:
             mean = summary[key]["mean"]  # None where no episode reached it (t95)
             parts.append(f"{key} {'not reached' if mean is None else f'{mean:.3g}'}")
+            missed = summary[key].get("not_reached", 0)
+            if mean is not None and missed:  # a mean over the episodes that got there
+                parts[-1] += f" ({summary[key].get('n', '?')} reached, {missed} did not)"
     return "; ".join(parts)
