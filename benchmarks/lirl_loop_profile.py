@@ -60,6 +60,9 @@ def main() -> None:
     parser.add_argument(
         "--rollout-every", type=int, help="lim.rollout_every (default: LIMConfig's)"
     )
+    parser.add_argument(
+        "--memory-read-dim", type=int, help="lirl.memory_read_dim (0: the raw read, as before)"
+    )
     parser.add_argument("--prefill", type=int, default=0, help="random env steps stored first")
     parser.add_argument("--world-model-warmup", type=int, default=0, help="then world-model steps")
     args = parser.parse_args()
@@ -70,6 +73,9 @@ def main() -> None:
     if any(v is not None for v in schedule.values()):
         given = {k: v for k, v in schedule.items() if v is not None}
         config = replace(config, lim=replace(config.lim or LIMConfig(), **given))
+    if args.memory_read_dim is not None:
+        read_dim = args.memory_read_dim or None
+        config = replace(config, lirl=replace(config.lirl, memory_read_dim=read_dim))
     with tempfile.TemporaryDirectory(prefix="lirl-profile-") as scratch:
         run = build_run(config, Path(scratch))
         prefill(run, args.prefill, args.world_model_warmup)

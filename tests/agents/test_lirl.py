@@ -74,8 +74,9 @@ def test_the_world_model_fills_its_share_of_the_batch_and_its_latent_enters_the_
     model = WorldModel(MAP_SPACE, 2, small_lim())
     agent = LIRL(MAP_SPACE, 2, LirlConfig(), SMALL, n_envs=1, capacity=100, world_model=model)
     base = MapLidarEncoder((12, 16, 16), 8, EncoderConfig())
-    entry = 12 * 4 * 4 + 8 + 2 + 2
-    assert agent.sac.encoder.feature_dim == base.feature_dim + entry + 3 + 1
+    read = LirlConfig().memory_read_dim  # the memory read's width in s_t, not the entry's
+    assert read is not None
+    assert agent.sac.encoder.feature_dim == base.feature_dim + read + 3 + 1
     buffer = filled_buffer(agent)
     sampler = agent.make_sampler(np.random.default_rng(0))
     for size in (16, 20, 33):
@@ -294,6 +295,12 @@ def test_a_lirl_run_stores_its_world_model_settings_and_an_older_run_keeps_its_s
     assert (
         kept is not None and kept.rollout_every == 1 and kept.train_every == config.lim.train_every
     )
+    # Saved before lirl.memory_read_dim: the raw memory read was in s_t.
+    del without["lirl"]["memory_read_dim"]
+    assert config_from_dict(without).lirl.memory_read_dim is None
+    assert config_from_dict(config_to_dict(config)).lirl.memory_read_dim == 32
+    with pytest.raises(ValueError, match="lirl.memory_read_dim"):
+        LirlConfig(memory_read_dim=0)
 
 
 @pytest.mark.filterwarnings("ignore:`torch.jit.script_method` is deprecated:DeprecationWarning")

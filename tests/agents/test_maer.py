@@ -139,6 +139,20 @@ def test_attention_retrieves_the_matching_entry() -> None:
 def test_an_empty_memory_reads_zeros() -> None:
     memory = AttentionMemory(6, MemoryBank(4, 5), 8, 4)
     assert torch.equal(memory(torch.randn(3, 6)), torch.zeros(3, 5))
+    projected = AttentionMemory(6, MemoryBank(4, 5), 8, 4, read_dim=2)
+    assert torch.equal(projected(torch.randn(3, 6)), torch.zeros(3, 2))
+
+
+def test_a_projected_read_is_the_projection_of_the_raw_read() -> None:
+    bank = MemoryBank(8, 5)
+    bank.write(torch.randn(6, 5))
+    memory = AttentionMemory(6, bank, 16, 4, read_dim=3)
+    assert memory.read_dim == 3
+    features = torch.randn(10, 6)
+    m, w = memory.read(features)
+    assert memory.project is not None
+    # Σ_i w_i P M_i = P Σ_i w_i M_i: the read holds what the raw one does, at width 3.
+    assert torch.allclose(m, memory.project(w @ bank.entries), atol=1e-6)
 
 
 def test_memory_keeps_collisions_and_high_efficiency_steps_fifo() -> None:

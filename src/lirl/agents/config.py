@@ -194,6 +194,8 @@ class LirlConfig:
     memory_embed: int = 32
     memory_hidden: int = 64
     memory_pool: int = 4  # map thumbnail side stored per entry
+    # Width of the read in s_t: P m_t, P learned (ours, issue 8 speed); None: the raw entry.
+    memory_read_dim: int | None = 32
     memory_write_ratio: float = 1.5  # write when ΔC/Δt ≥ ratio × its running mean (or a collision)
     memory_mean_rate: float = 0.01  # rate of that running mean
     # MSPL: n ∈ 1..K, U ← (1 − β_U) U + β_U |δ^(1)|, n_t = argmin |δ^(n)| + λ U (n − 1).
@@ -216,6 +218,8 @@ class LirlConfig:
         )
         for name in ("memory_size", "memory_embed", "memory_hidden", "memory_pool", "horizon"):
             _positive_int(f"lirl.{name}", getattr(self, name))
+        if self.memory_read_dim is not None:
+            _positive_int("lirl.memory_read_dim", self.memory_read_dim)
         _positive("lirl.memory_write_ratio", self.memory_write_ratio)
         _unit("lirl.memory_mean_rate", self.memory_mean_rate)
         _unit("lirl.uncertainty_rate", self.uncertainty_rate)
@@ -479,6 +483,9 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
         "lirl": LirlConfig,
     }
     top = {k: v for k, v in data.items() if k not in parts}
+    if "lirl" in data:
+        # Runs saved before lirl.memory_read_dim put the raw memory read in s_t.
+        data = {**data, "lirl": {"memory_read_dim": None, **data["lirl"]}}
     nested: dict[str, Any] = {k: _build(cls, dict(data.get(k, {}))) for k, cls in parts.items()}
     top["env_kwargs"] = dict(top.get("env_kwargs", {}))
     if top.get("curriculum") is not None:

@@ -97,7 +97,11 @@ class LIRL:
             size = entry_size(observation_space, action_dim, cfg.memory_pool)
             bank = MemoryBank(cfg.memory_size, size, device)
             self.memory = AttentionMemory(
-                int(base.feature_dim), bank, cfg.memory_hidden, cfg.memory_embed
+                int(base.feature_dim),
+                bank,
+                cfg.memory_hidden,
+                cfg.memory_embed,
+                cfg.memory_read_dim,
             )
             self.writer = MemoryWriter(
                 bank, cfg.memory_pool, cfg.memory_write_ratio, cfg.memory_mean_rate

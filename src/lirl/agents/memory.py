@@ -16,6 +16,12 @@ Algorithm 1, line 9 (update memory M) and line 14 (retrieve relevant memories):
    printed. Empty slots are masked out; an empty memory reads as zeros. f and
    g are trained like the encoder, by the critic and value losses through
    s_t = [φ(o_t); m_t; …] (:mod:`lirl.agents.state_encoder`).
+4. *Width.* With ``read_dim`` set, the state holds P m_t = Σ_i w_i P M_i, a
+   learned linear projection (no bias, so an empty memory still reads zeros),
+   applied to the K entries rather than to the B reads. The paper fixes
+   neither the entry nor its width in s_t; the raw entry (D = 228 on office
+   maps) was 44 % of the inputs of every actor and critic layer, so every
+   SAC and MSPL bootstrap pass paid for it (docs/paper-notes.md, MAER 12).
 
 The bank of entries is knowledge, not a parameter: the target networks'
 deep copy shares it with the online networks (:meth:`MemoryBank.__deepcopy__`),
@@ -106,19 +112,30 @@ def attend(
 
 
 class AttentionMemory(nn.Module):
-    """f(φ(o_t)) against g(M_i): the memory read m_t, shape (B, D)."""
+    """f(φ(o_t)) against g(M_i): the memory read m_t, shape (B, read_dim) (D when unset)."""
 
-    def __init__(self, feature_dim: int, bank: MemoryBank, hidden: int, embed: int) -> None:
+    def __init__(
+        self,
+        feature_dim: int,
+        bank: MemoryBank,
+        hidden: int,
+        embed: int,
+        read_dim: int | None = None,
+    ) -> None:
         super().__init__()
         self.bank = bank
-        self.entry_dim = int(bank.entries.shape[1])
+        entry_dim = int(bank.entries.shape[1])
         self.f = mlp([feature_dim, hidden, embed])
-        self.g = mlp([self.entry_dim, hidden, embed])
+        self.g = mlp([entry_dim, hidden, embed])
+        # P of step 4; None reads the raw entries (configs saved before it existed).
+        self.project = None if read_dim is None else nn.Linear(entry_dim, read_dim, bias=False)
+        self.read_dim = entry_dim if read_dim is None else read_dim
 
     def read(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(m_t, w) for a batch of encoder features."""
         entries = self.bank.entries
-        return attend(self.f(features), self.g(entries), entries, self.bank.mask())
+        values = entries if self.project is None else self.project(entries)
+        return attend(self.f(features), self.g(entries), values, self.bank.mask())
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:
         return self.read(features)[0]

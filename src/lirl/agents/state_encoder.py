@@ -59,7 +59,7 @@ class AugmentedEncoder(nn.Module):
         self.world_model = Shared(world_model)
         self.feature_dim = int(cast(int, base.feature_dim))
         if memory is not None:
-            self.feature_dim += memory.entry_dim
+            self.feature_dim += memory.read_dim
         if world_model is not None:
             self.feature_dim += int(world_model.config.latent_dim) + 1
 
