@@ -134,6 +134,9 @@ def test_attention_retrieves_the_matching_entry() -> None:
     m, w = attend(query, keys, values, torch.ones(4, dtype=torch.bool))
     assert w.argmax(dim=1).tolist() == [2, 0]
     assert torch.allclose(m, values[[2, 0]], atol=1e-6)
+    # A full ring needs no mask (MemoryBank.read_mask): the same read.
+    unmasked, w_all = attend(query, keys, values, None)
+    assert torch.equal(unmasked, m) and torch.equal(w_all, w)
 
 
 def test_an_empty_memory_reads_zeros() -> None:

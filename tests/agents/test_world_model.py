@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import io
 
 import gymnasium as gym
@@ -13,7 +14,7 @@ import lirl  # noqa: F401
 from lirl.agents.lim_config import LIMConfig
 from lirl.agents.random_replay import record_random_steps
 from lirl.agents.replay import ReplayBuffer, SequenceBatch, SequenceSampler
-from lirl.agents.world_model import IMAGINED, WorldModel
+from lirl.agents.world_model import IMAGINED, MapLidarDecoder, WorldModel
 
 from .conftest import MAP_SPACE
 
@@ -162,3 +163,14 @@ def test_bad_settings_and_spaces_are_refused_with_a_named_error() -> None:
             LIMConfig(train_every=every)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="Dict observation space"):
         WorldModel(gym.spaces.Box(-1, 1, (3,)), 1)
+
+
+def test_the_channels_last_decoder_computes_the_plain_layouts_maps() -> None:
+    torch.manual_seed(0)
+    decoder = MapLidarDecoder(4, (12, 16, 16), 8, channels=4)
+    z = torch.randn(5, 4)
+    maps = decoder(z)["maps"]
+    assert maps.is_contiguous(memory_format=torch.channels_last)  # what the encoders read
+    plain = copy.deepcopy(decoder.deconv).to(memory_format=torch.contiguous_format)
+    x = torch.relu(decoder.project(z)).view(-1, *decoder.start).contiguous()
+    assert torch.allclose(maps, plain(x), atol=1e-5)

@@ -78,6 +78,11 @@ class MemoryBank:
         """True for slots holding an entry."""
         return torch.arange(self.size, device=self.entries.device) < min(self.count, self.size)
 
+    def read_mask(self) -> torch.Tensor | None:
+        """:meth:`mask` while the ring is filling; None once every slot holds an entry
+        (the common case, decided from the host-side count: no device sync)."""
+        return self.mask() if self.count < self.size else None
+
     def write(self, rows: torch.Tensor) -> None:
         rows = rows[-self.size :]
         at = (self.count + torch.arange(rows.shape[0])) % self.size
@@ -101,12 +106,13 @@ class MemoryBank:
 
 
 def attend(
-    query: torch.Tensor, keys: torch.Tensor, values: torch.Tensor, mask: torch.Tensor
+    query: torch.Tensor, keys: torch.Tensor, values: torch.Tensor, mask: torch.Tensor | None
 ) -> tuple[torch.Tensor, torch.Tensor]:
-    """m = Σ_i w_i values_i, w = softmax over the masked keys of queryᵀ key_i; zeros if none."""
-    scores = (query @ keys.T).masked_fill(~mask, float("-inf"))
-    if not bool(mask.any()):
-        return query.new_zeros(query.shape[0], values.shape[1]), torch.zeros_like(scores)
+    """m = Σ_i w_i values_i, w = softmax over the keys ``mask`` keeps (None: all) of
+    queryᵀ key_i. The mask must keep at least one key (an empty memory is the caller's)."""
+    scores = query @ keys.T
+    if mask is not None:
+        scores = scores.masked_fill(~mask, float("-inf"))
     weights = torch.softmax(scores, dim=1)
     return weights @ values, weights
 
@@ -133,9 +139,12 @@ class AttentionMemory(nn.Module):
 
     def read(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(m_t, w) for a batch of encoder features."""
+        if self.bank.count == 0:  # an empty memory reads as zeros (a host-side check)
+            weights = features.new_zeros(features.shape[0], self.bank.size)
+            return features.new_zeros(features.shape[0], self.read_dim), weights
         entries = self.bank.entries
         values = entries if self.project is None else self.project(entries)
-        return attend(self.f(features), self.g(entries), values, self.bank.mask())
+        return attend(self.f(features), self.g(entries), values, self.bank.read_mask())
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:
         return self.read(features)[0]

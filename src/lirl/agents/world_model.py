@@ -81,10 +81,15 @@ class MapLidarDecoder(nn.Module):
             nn.ReLU(),
             nn.ConvTranspose2d(channels, out_channels, 4, stride=2, padding=1),
         )
+        # Channels-last sends the deconvolutions to oneDNN: 2× faster forward on CPU (the
+        # same outputs; docs/benchmarks.md, "LIRL speed"), and the decoded maps come out in
+        # the layout the encoders' convolutions read.
+        self.deconv.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
         self.lidar = mlp([latent_dim, 64, lidar_size]) if lidar_size else None
 
     def forward(self, z: torch.Tensor) -> dict[str, torch.Tensor]:
         x = F.relu(self.project(z)).view(-1, *self.start)
+        x = x.contiguous(memory_format=torch.channels_last)
         out = {"maps": self.deconv(x)}
         if self.lidar is not None:
             out["lidar"] = self.lidar(z)
