@@ -9,8 +9,10 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from torch import nn
 
-from lirl.agents.config import SACConfig
+from lirl.agents.config import EncoderConfig, SACConfig
+from lirl.agents.encoder import MapLidarEncoder
 from lirl.agents.errors import DivergenceError
 from lirl.agents.networks import polyak_update, squashed_gaussian_log_prob
 from lirl.agents.sac import SAC
@@ -147,3 +149,21 @@ def test_a_custom_target_fn_replaces_the_bootstrap() -> None:
     _, parts = sac.losses(batch, target_fn=lambda x: torch.zeros_like(x.batch.reward))
     q = sac.critic(batch.obs, batch.action)
     assert parts["loss/critic"].item() == pytest.approx((q**2).mean(1).sum().item(), rel=1e-5)
+
+
+def test_the_encoders_in_place_activations_give_plain_relus_features_and_gradients() -> None:
+    torch.manual_seed(0)
+    encoder = MapLidarEncoder((12, 16, 16), 8, EncoderConfig())
+    plain = copy.deepcopy(encoder)
+    for module in plain.modules():
+        if isinstance(module, nn.ReLU):
+            module.inplace = False
+    obs = {
+        "maps": torch.randint(0, 256, (4, 12, 16, 16), dtype=torch.uint8),
+        "lidar": torch.rand(4, 8),
+    }
+    for net in (encoder, plain):
+        net(obs).pow(2).sum().backward()
+    assert torch.equal(encoder(obs), plain(obs))
+    for a, b in zip(encoder.parameters(), plain.parameters(), strict=True):
+        assert a.grad is not None and b.grad is not None and torch.equal(a.grad, b.grad)

@@ -74,17 +74,26 @@ class MapLidarEncoder(nn.Module):
         side = _conv_output_size(height, config.conv_layers)
         if side < 1:
             raise ValueError(f"maps of side {height} are too small for {config.conv_layers} convs")
-        layers: list[nn.Module] = [nn.Conv2d(channels, out, 2, stride=2, groups=groups), nn.ReLU()]
+        # In-place ReLUs (none of their inputs is needed by a backward pass): no fresh
+        # activation buffer per layer, which took a no-grad 350-row pass from 24 to 18 CPU
+        # ms (docs/benchmarks.md, "LIRL speed"); the same values.
+        layers: list[nn.Module] = [
+            nn.Conv2d(channels, out, 2, stride=2, groups=groups),
+            nn.ReLU(inplace=True),
+        ]
         for _ in range(config.conv_layers):
-            layers += [nn.Conv2d(out, out, 3, groups=groups), nn.ReLU()]
+            layers += [nn.Conv2d(out, out, 3, groups=groups), nn.ReLU(inplace=True)]
         layers.append(nn.Flatten())
         # channels-last is 3× faster for these small grouped convs on oneDNN (CPU);
         # see benchmarks/sac_speed.py.
         self.cnn = nn.Sequential(*layers)
         self.cnn.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
-        self.lidar = nn.Sequential(nn.Linear(lidar_size, config.lidar_hidden), nn.ReLU())
+        self.lidar = nn.Sequential(
+            nn.Linear(lidar_size, config.lidar_hidden), nn.ReLU(inplace=True)
+        )
         self.fuse = nn.Sequential(
-            nn.Linear(out * side * side + config.lidar_hidden, config.feature_dim), nn.ReLU()
+            nn.Linear(out * side * side + config.lidar_hidden, config.feature_dim),
+            nn.ReLU(inplace=True),
         )
         self.feature_dim = config.feature_dim
         self.conv_flops_per_sample = _conv_flops(self.cnn, height)

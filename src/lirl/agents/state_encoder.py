@@ -4,7 +4,8 @@ SAC takes any encoder with a ``feature_dim``; LIRL hands it this one, so the
 SAC update runs unchanged on the augmented state. Each part is optional:
 
 * φ(o_t) — the observation encoder (:mod:`lirl.agents.encoder`), always;
-* m_t — MAER's memory read (:class:`~lirl.agents.memory.AttentionMemory`), when MAER is on;
+* m_t — MAER's memory read (:class:`~lirl.agents.memory.AttentionMemory`; P m_t at
+  ``lirl.memory_read_dim``), when MAER is on;
 * z_t, u_t — LIM's latent (the posterior mean, no gradient: the ELBO trains it)
   and its uncertainty estimate (§3.1: "uncertainty estimates from the world
   model are also included in S"), when a world model is given.

@@ -76,9 +76,9 @@ class MapLidarDecoder(nn.Module):
         self.project = nn.Linear(latent_dim, 4 * channels * (side // 8) ** 2)
         self.deconv = nn.Sequential(
             nn.ConvTranspose2d(4 * channels, 2 * channels, 4, stride=2, padding=1),
-            nn.ReLU(),
+            nn.ReLU(inplace=True),  # as in the encoder's CNN (lirl.agents.encoder)
             nn.ConvTranspose2d(2 * channels, channels, 4, stride=2, padding=1),
-            nn.ReLU(),
+            nn.ReLU(inplace=True),
             nn.ConvTranspose2d(channels, out_channels, 4, stride=2, padding=1),
         )
         # Channels-last sends the deconvolutions to oneDNN: 2× faster forward on CPU (the
