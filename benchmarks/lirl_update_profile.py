@@ -25,6 +25,7 @@ import argparse
 import time
 from collections.abc import Callable
 from dataclasses import replace
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -61,22 +62,7 @@ def main() -> None:
     model = WorldModel(space, 2, LIMConfig(train_every=args.train_every))
     full = LIRL(space, 2, LirlConfig(), sac_config, capacity=10_000, world_model=model)
     sac = SAC(env.observation_space, 2, sac_config)
-    buffer = ReplayBuffer(env.observation_space, 2, 10_000, 1)
-    rng = np.random.default_rng(0)
-    obs, _ = env.reset(seed=0)
-    for _ in range(args.steps):
-        action = rng.uniform(-1, 1, 2).astype(np.float32)
-        nxt, reward, term, trunc, info = env.step(action)
-        done = np.array([term or trunc])
-        batched = {k: v[None] for k, v in obs.items()}
-        next_batched = {k: v[None] for k, v in nxt.items()}
-        written = buffer.add(
-            batched, action[None], np.array([reward]), next_batched, np.array([term]), done
-        )
-        infos = {k: np.array([info[k]]) for k in ("coverage_rate", "collided")}
-        for a in (agent, full):
-            a.observe(batched, action[None], np.array([reward]), written, infos, done)
-        obs = nxt if not done[0] else env.reset()[0]
+    buffer = observed_random_steps(env, [agent, full], args.steps, 10_000)
     assert agent.writer is not None and agent.mspl is not None and agent.memory is not None
     print(f"replay {len(buffer)} office steps, memory {min(agent.writer.bank.count, 128)} entries")
 
@@ -146,6 +132,30 @@ def main() -> None:
     print(f"median {args.clock} ms per call")
     for name, ms in rows:
         print(f"{name:58s} {ms:8.2f} ms")
+
+
+def observed_random_steps(
+    env: gym.Env[Any, Any], agents: list[LIRL], steps: int, capacity: int
+) -> ReplayBuffer:
+    """A replay of ``steps`` random-action steps that every agent observes (priorities,
+    memory writes), as a training loop would have stored them."""
+    buffer = ReplayBuffer(env.observation_space, 2, capacity, 1)
+    rng = np.random.default_rng(0)
+    obs, _ = env.reset(seed=0)
+    for _ in range(steps):
+        action = rng.uniform(-1, 1, 2).astype(np.float32)
+        nxt, reward, term, trunc, info = env.step(action)
+        done = np.array([term or trunc])
+        batched = {k: v[None] for k, v in obs.items()}
+        next_batched = {k: v[None] for k, v in nxt.items()}
+        written = buffer.add(
+            batched, action[None], np.array([reward]), next_batched, np.array([term]), done
+        )
+        infos = {k: np.array([info[k]]) for k in ("coverage_rate", "collided")}
+        for a in agents:
+            a.observe(batched, action[None], np.array([reward]), written, infos, done)
+        obs = nxt if not done[0] else env.reset()[0]
+    return buffer
 
 
 def _rows(obs: object) -> int:
