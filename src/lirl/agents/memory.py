@@ -16,6 +16,12 @@ Algorithm 1, line 9 (update memory M) and line 14 (retrieve relevant memories):
    printed. Empty slots are masked out; an empty memory reads as zeros. f and
    g are trained like the encoder, by the critic and value losses through
    s_t = [φ(o_t); m_t; …] (:mod:`lirl.agents.state_encoder`).
+4. *Width.* With ``read_dim`` set, the state holds P m_t = Σ_i w_i P M_i, a
+   learned linear projection (no bias, so an empty memory still reads zeros),
+   applied to the K entries rather than to the B reads. The paper fixes
+   neither the entry nor its width in s_t; the raw entry (D = 228 on office
+   maps) was 44 % of the inputs of every actor and critic layer, so every
+   SAC and MSPL bootstrap pass paid for it (docs/paper-notes.md, MAER 12).
 
 The bank of entries is knowledge, not a parameter: the target networks'
 deep copy shares it with the online networks (:meth:`MemoryBank.__deepcopy__`),
@@ -72,6 +78,11 @@ class MemoryBank:
         """True for slots holding an entry."""
         return torch.arange(self.size, device=self.entries.device) < min(self.count, self.size)
 
+    def read_mask(self) -> torch.Tensor | None:
+        """:meth:`mask` while the ring is filling; None once every slot holds an entry
+        (the common case, decided from the host-side count: no device sync)."""
+        return self.mask() if self.count < self.size else None
+
     def write(self, rows: torch.Tensor) -> None:
         rows = rows[-self.size :]
         at = (self.count + torch.arange(rows.shape[0])) % self.size
@@ -95,30 +106,45 @@ class MemoryBank:
 
 
 def attend(
-    query: torch.Tensor, keys: torch.Tensor, values: torch.Tensor, mask: torch.Tensor
+    query: torch.Tensor, keys: torch.Tensor, values: torch.Tensor, mask: torch.Tensor | None
 ) -> tuple[torch.Tensor, torch.Tensor]:
-    """m = Σ_i w_i values_i, w = softmax over the masked keys of queryᵀ key_i; zeros if none."""
-    scores = (query @ keys.T).masked_fill(~mask, float("-inf"))
-    if not bool(mask.any()):
-        return query.new_zeros(query.shape[0], values.shape[1]), torch.zeros_like(scores)
+    """m = Σ_i w_i values_i, w = softmax over the keys ``mask`` keeps (None: all) of
+    queryᵀ key_i. The mask must keep at least one key (an empty memory is the caller's)."""
+    scores = query @ keys.T
+    if mask is not None:
+        scores = scores.masked_fill(~mask, float("-inf"))
     weights = torch.softmax(scores, dim=1)
     return weights @ values, weights
 
 
 class AttentionMemory(nn.Module):
-    """f(φ(o_t)) against g(M_i): the memory read m_t, shape (B, D)."""
+    """f(φ(o_t)) against g(M_i): the memory read m_t, shape (B, read_dim) (D when unset)."""
 
-    def __init__(self, feature_dim: int, bank: MemoryBank, hidden: int, embed: int) -> None:
+    def __init__(
+        self,
+        feature_dim: int,
+        bank: MemoryBank,
+        hidden: int,
+        embed: int,
+        read_dim: int | None = None,
+    ) -> None:
         super().__init__()
         self.bank = bank
-        self.entry_dim = int(bank.entries.shape[1])
+        entry_dim = int(bank.entries.shape[1])
         self.f = mlp([feature_dim, hidden, embed])
-        self.g = mlp([self.entry_dim, hidden, embed])
+        self.g = mlp([entry_dim, hidden, embed])
+        # P of step 4; None reads the raw entries (configs saved before it existed).
+        self.project = None if read_dim is None else nn.Linear(entry_dim, read_dim, bias=False)
+        self.read_dim = entry_dim if read_dim is None else read_dim
 
     def read(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(m_t, w) for a batch of encoder features."""
+        if self.bank.count == 0:  # an empty memory reads as zeros (a host-side check)
+            weights = features.new_zeros(features.shape[0], self.bank.size)
+            return features.new_zeros(features.shape[0], self.read_dim), weights
         entries = self.bank.entries
-        return attend(self.f(features), self.g(entries), entries, self.bank.mask())
+        values = entries if self.project is None else self.project(entries)
+        return attend(self.f(features), self.g(entries), values, self.bank.read_mask())
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:
         return self.read(features)[0]
