@@ -16,8 +16,6 @@ import math
 from pathlib import Path
 from typing import Any
 
-from lirl.world.rooms import RoomSpec
-
 DEMO_MODELS = {
     "office": ("lirl-office", "sac-office"),
     "warehouse": ("lirl-warehouse", "sac-warehouse"),
@@ -26,12 +24,6 @@ DEMO_MODELS = {
     "room": ("lirl-rooms", "sac-rooms"),
 }
 """The shipped models the demo tries for each world, best first."""
-
-ROOM = RoomSpec(16.0, 60.0, max_obstacles=6, partition_probability=0.5)
-"""The demo room, drawn like the default curriculum's furnished rooms (sides in robot radii)."""
-
-ROOM_CELL = 0.0375
-"""Metres per cell of a drawn room without a trained world: the rl-cpp maps' resolution."""
 
 TABLE = (
     ("coverage", "coverage %"),  # the harness reports coverage in per cent
@@ -75,6 +67,7 @@ def _world(args: argparse.Namespace, learned: str | None) -> Any:
     """The demo's world: a scenario, or a map file / drawn room driven with the learned
     agent's robot and sensor (the small indoor robot where it trained on no map file)."""
     from lirl.world.config import EnvConfig
+    from lirl.world.curriculum import RL_CPP_METERS_PER_PIXEL
 
     if args.map is None and args.scenario != "room":
         return EnvConfig.for_scenario(args.scenario)
@@ -85,7 +78,7 @@ def _world(args: argparse.Namespace, learned: str | None) -> Any:
         path = args.map.resolve()
         base = trained or EnvConfig.from_map_file(path, args.meters_per_pixel)
         return _on_map(base, path, args.meters_per_pixel)
-    base = trained or EnvConfig.from_map_file(Path("room.png"), ROOM_CELL)
+    base = trained or EnvConfig.from_map_file(Path("room.png"), RL_CPP_METERS_PER_PIXEL)
     return _on_map(base, _draw_room(base, args.seed, args.out), base.cell_size)
 
 
@@ -124,9 +117,10 @@ def _draw_room(world: Any, seed: int, out: Path) -> Path:
     import numpy as np
     from PIL import Image
 
-    from lirl.world.rooms import generate_room
+    from lirl.world.rooms import FURNISHED_ROOMS, generate_room
 
-    room = generate_room(np.random.default_rng(seed), world.cell_size, world.robot.radius, ROOM)
+    rng = np.random.default_rng(seed)  # drawn like the default curriculum's furnished rooms
+    room = generate_room(rng, world.cell_size, world.robot.radius, FURNISHED_ROOMS)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "room.png"
     Image.fromarray(np.where(room.obstacles, 0, 255).astype(np.uint8)).save(path)

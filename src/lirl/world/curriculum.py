@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from lirl.world.config import IN_MEMORY_MAP, SCENARIO_NAMES, EnvConfig, EpisodeConfig
 from lirl.world.env import CoverageEnv, Observation, fixed_map
 from lirl.world.grid import GroundTruthMap
-from lirl.world.rooms import RoomSpec, generate_room
+from lirl.world.rooms import EMPTY_ROOMS, FURNISHED_ROOMS, RoomSpec, generate_room
 
 RL_CPP_METERS_PER_PIXEL = 0.0375
 RL_CPP_ROBOT_RADIUS = 0.15
@@ -132,8 +132,8 @@ def default_curriculum(base: EnvConfig, maps_dir: str | Path | None = None) -> C
     to rl-cpp's.
     """
     stages = [
-        Stage("empty rooms", rooms=RoomSpec(16.0, 40.0)),
-        Stage("furnished rooms", rooms=RoomSpec(16.0, 60.0, 6, 0.5)),
+        Stage("empty rooms", rooms=EMPTY_ROOMS),
+        Stage("furnished rooms", rooms=FURNISHED_ROOMS),
     ]
     if maps_dir is not None:
         files = sorted(str(p.resolve()) for p in Path(maps_dir).glob("train_*.png"))

@@ -45,6 +45,13 @@ class RoomSpec:
             )
 
 
+EMPTY_ROOMS = RoomSpec(16.0, 40.0)
+"""The first curriculum stage: empty rooms of 16–40 robot radii a side."""
+
+FURNISHED_ROOMS = RoomSpec(16.0, 60.0, max_obstacles=6, partition_probability=0.5)
+"""The second: up to 60 radii, up to six obstacles, half of them split by a wall with a door."""
+
+
 def generate_room(
     rng: np.random.Generator, cell: float, robot_radius: float, spec: RoomSpec
 ) -> GroundTruthMap:
