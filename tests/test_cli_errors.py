@@ -59,6 +59,15 @@ CASES = {
         ["train", "--resume", "{run}", "--steps", "200", "--out", "{tmp}/other"],
         "name different runs",
     ),
+    "start from weights that are not there": (
+        ["train", "--scenario", "Pendulum-v1", "--init-from", "{tmp}/nothing", "--out", "{tmp}/x"],
+        "no such checkpoint or run directory",
+    ),
+    "start from another agent's weights": (
+        ["train", "--agent", "ddpg", "--scenario", "Pendulum-v1", "--init-from", "{run}"]
+        + ["--out", "{tmp}/x"],
+        "holds a sac agent; a ddpg run cannot start from it",
+    ),
     "unknown eval agent": (
         ["eval", "--agent", "no-such-planner", "--scenario", "office", "--quiet"],
         "unknown agent",

@@ -327,6 +327,8 @@ class RunConfig:
     curriculum: CurriculumConfig | None = None  # training worlds; evaluation stays on env_id
     prior_data: PriorDataConfig | None = None  # planner episodes mixed into every batch
     warm_start: DaggerConfig | None = None  # DAgger-trained actor before the SAC loop
+    # A checkpoint, run directory or pretrained:NAME whose weights a new run starts from.
+    init_from: str | None = None
 
     def __post_init__(self) -> None:
         _require(
@@ -388,6 +390,10 @@ class RunConfig:
             self.prior_data is None or self.agent in ("sac", "ddpg"),
             "prior data feeds an off-policy replay: use it with sac or ddpg, "
             f"not {self.agent} (LIRL's priorities and windows live in its own replay)",
+        )
+        _require(
+            self.init_from is None or (isinstance(self.init_from, str) and bool(self.init_from)),
+            f"init_from must be a checkpoint, run directory or pretrained:NAME: {self.init_from!r}",
         )
         _require(
             self.warm_start is None or self.agent == "sac",

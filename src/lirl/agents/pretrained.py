@@ -122,6 +122,12 @@ def pretrained_run_config(name: str, models_dir: Path = MODELS_DIR) -> RunConfig
     return config_from_dict(_verified_payload(name, models_dir)["config"])
 
 
+def pretrained_policy(name: str, models_dir: Path = MODELS_DIR) -> tuple[str, dict[str, Any]]:
+    """Shipped model ``name``'s agent kind and policy weights (encoder and actor)."""
+    payload = _verified_payload(name, models_dir)
+    return str(payload["config"]["agent"]), payload["policy"]
+
+
 def _verified_payload(name: str, models_dir: Path) -> dict[str, Any]:
     cards = available_models(models_dir)
     if name not in cards:

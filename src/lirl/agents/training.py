@@ -52,6 +52,7 @@ from lirl.agents.factory import (
     make_training_env,
     make_vector_env,
 )
+from lirl.agents.initial_weights import load_initial_weights
 from lirl.agents.ppo import PPO, gae
 from lirl.agents.prior_data import PriorMixSampler, record_planner
 from lirl.agents.replay import ReplayBuffer, Sampler, UniformSampler
@@ -166,6 +167,8 @@ def build_run(
     else:
         check_new_run(out_dir, overwrite)
         parts = _parts(config)  # a config or env that fails to build leaves no directory
+        if config.init_from is not None:  # and neither do weights that do not fit
+            load_initial_weights(parts.agent, config.agent, config.init_from)
         lock = claim_run_dir(out_dir)
     try:
         if resume:

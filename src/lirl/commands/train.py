@@ -41,6 +41,7 @@ FLAG_PATHS: dict[str, tuple[str, ...]] = {
     "--conv-channels": ("encoder.conv_channels",),
     "--max-seconds": ("max_seconds",),
     "--feature-dim": ("encoder.feature_dim",),
+    "--init-from": ("init_from",),
 }
 ENV_FLAGS = "--scenario/--map/--preset/--config/--coverage/--set"
 NEW_RUN_DEFAULTS: dict[str, Any] = {"eval_episodes": 1}  # one episode keeps evaluation cheap
@@ -95,6 +96,13 @@ def add_parser(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--overwrite", action="store_true", help="replace the run --out holds, if any"
+    )
+    parser.add_argument(
+        "--init-from",
+        type=_weights_source,
+        metavar="CKPT|RUN|pretrained:NAME",
+        help="start a new run from these weights (fine-tuning): a checkpoint or run gives "
+        "the whole agent, a shipped model its encoder and actor",
     )
     parser.add_argument(
         "--max-seconds",
@@ -187,6 +195,14 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dagger-episodes", type=int, help="episodes per iteration (default 2)")
     parser.add_argument("--dagger-updates", type=int, help="updates per iteration (default 500)")
     parser.add_argument("--dagger-max-steps", type=int, help="cap on one DAgger episode's steps")
+
+
+def _weights_source(text: str) -> str:
+    """A checkpoint or run path made absolute (the run finds it from any directory),
+    or a ``pretrained:NAME`` as typed."""
+    from lirl.agents.pretrained import PREFIX
+
+    return text if text.startswith(PREFIX) else str(Path(text).resolve())
 
 
 def _environment(

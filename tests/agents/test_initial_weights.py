@@ -1,0 +1,67 @@
+"""A new run started from trained weights (--init-from) holds exactly those weights,
+and starts its own counters, replay and curriculum; weights that do not fit are refused."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+from lirl.agents.errors import CheckpointError
+from lirl.agents.factory import make_agent
+from lirl.agents.initial_weights import load_initial_weights
+from lirl.agents.pretrained import load_pretrained, pretrained_run_config
+from lirl.agents.training import build_run, train
+
+from .conftest import SMALL_ENCODER, tiny_map_run, walled_room
+
+
+def _same_tensors(a: dict, b: dict) -> bool:
+    return a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_a_run_started_from_a_checkpoint_holds_its_whole_agent(tmp_path: Path) -> None:
+    world = walled_room(tmp_path)
+    trained = train(tiny_map_run(world, total_steps=40, learning_starts=8), tmp_path / "old")
+    assert trained.agent.updates > 0
+    new = build_run(tiny_map_run(world, init_from=str(tmp_path / "old"), seed=3), tmp_path / "new")
+    try:
+        old_state, new_state = trained.agent.state_dict(), new.agent.state_dict()
+        for part in ("online", "target", "actor"):
+            assert _same_tensors(old_state[part], new_state[part]), part
+        assert torch.equal(old_state["log_alpha"], new_state["log_alpha"])
+        assert new.state.step == 0 and len(new.buffer) == 0
+        assert new.config.init_from == str(tmp_path / "old")
+    finally:
+        new.release()
+    fresh = build_run(tiny_map_run(world, seed=3), tmp_path / "fresh")
+    fresh.release()
+    assert not _same_tensors(old_state["actor"], fresh.agent.state_dict()["actor"])
+
+
+def test_weights_of_another_shape_are_refused_and_leave_no_run(tmp_path: Path) -> None:
+    world = walled_room(tmp_path)
+    train(tiny_map_run(world, total_steps=10), tmp_path / "old")
+    wider = replace(SMALL_ENCODER, feature_dim=32)
+    config = tiny_map_run(world, init_from=str(tmp_path / "old"), encoder=wider)
+    with pytest.raises(CheckpointError, match="does not fit"):
+        build_run(config, tmp_path / "new")
+    assert not (tmp_path / "new").exists()
+
+
+def test_a_shipped_model_gives_its_encoder_and_actor() -> None:
+    config = pretrained_run_config("sac-rooms")
+    shipped = load_pretrained("sac-rooms")
+    space = shipped.observation_space
+    action_space = gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+    agent = make_agent(config, space, action_space)
+    critic_before = {k: v.clone() for k, v in agent.critic.state_dict().items()}
+    load_initial_weights(agent, "sac", "pretrained:sac-rooms")
+    assert _same_tensors(
+        agent.policy_modules().state_dict(), shipped.agent.policy_modules().state_dict()
+    )
+    assert _same_tensors(agent.critic.state_dict(), critic_before)  # no critic ships
