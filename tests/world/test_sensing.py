@@ -153,6 +153,21 @@ def test_motion_follows_the_unicycle_arc() -> None:
     assert pose[2] == pytest.approx(math.pi / 2)
 
 
+def test_a_wall_stops_the_robot_but_not_its_turn() -> None:
+    """Pushing into a wall while turning: no translation, the whole ω·dt of rotation, so a
+    policy that drives forward and turns frees itself (a frozen heading trapped it)."""
+    feasible = np.ones((100, 100), dtype=np.uint8)
+    feasible[:, 60:] = 0  # a wall 3.0 m to the right of the origin's column
+    speed = np.ones((100, 100), dtype=np.float32)
+    track = np.zeros((64, 2))
+    pose = np.array([60 * CELL - 0.01, 3.0, 0.0])  # against the wall, facing it
+    start = pose.copy()
+    _, collided, length = kernels.sweep_motion(pose, 1.0, 1.0, 0.5, feasible, speed, CELL, track)
+    assert collided and length == 0.0
+    assert pose[:2] == pytest.approx(start[:2])
+    assert pose[2] == pytest.approx(0.5)  # ω·dt, as if the wall were not there
+
+
 def test_tv_term_is_smaller_than_the_area_term_on_average(room_config: EnvConfig) -> None:
     """§3.1.3: λ_TV is chosen so that |R_TV| < |R_area| on average."""
     env = CoverageEnv(room_config)

@@ -45,8 +45,9 @@ FORMAT = 1
 STATE = "state.pt"
 BUFFER = "buffer.npz"
 MANIFEST = "manifest.json"
+BEST = "best"  # checkpoints/best: the best periodic evaluation so far
 _PREFIX = "step_"
-_PARTIAL = re.compile(r"^\.step_\d+\.partial-(\d+)$")
+_PARTIAL = re.compile(r"^\.(?:step_\d+|best)\.partial-(\d+)$")
 _NO_SPACE = (errno.ENOSPC, errno.EDQUOT)
 
 
@@ -83,7 +84,22 @@ def save_checkpoint(
     The checkpoint just written is never among the ones removed, whatever
     other steps the directory holds.
     """
-    final = checkpoint_dir(run_dir, step)
+    final = _write_atomically(checkpoint_dir(run_dir, step), step, state, buffer_arrays)
+    older = [p for p in list_checkpoints(run_dir) if p != final]
+    for old in older[: max(0, len(older) - (keep - 1))]:
+        shutil.rmtree(old, ignore_errors=True)
+    return final
+
+
+def save_best(run_dir: Path, step: int, state: Mapping[str, Any]) -> Path:
+    """Write ``checkpoints/best`` (no replay: it is for acting and fine-tuning, not resuming),
+    replacing the previous best atomically."""
+    return _write_atomically(Path(run_dir) / "checkpoints" / BEST, step, state, None)
+
+
+def _write_atomically(
+    final: Path, step: int, state: Mapping[str, Any], buffer_arrays: Mapping[str, np.ndarray] | None
+) -> Path:
     final.parent.mkdir(parents=True, exist_ok=True)
     tmp = final.parent / f".{final.name}.partial-{os.getpid()}"
     if tmp.exists():
@@ -96,13 +112,10 @@ def save_checkpoint(
     except OSError as error:
         shutil.rmtree(tmp, ignore_errors=True)
         raise CheckpointError(f"could not write checkpoint {final}: {_why(error)}") from error
-    if final.exists():  # a re-save of the same step (e.g. after resume)
+    if final.exists():  # a re-save of the same step (e.g. after resume), or a new best
         shutil.rmtree(final)
     os.replace(tmp, final)
     _fsync(final.parent)
-    older = [p for p in list_checkpoints(run_dir) if p != final]
-    for old in older[: max(0, len(older) - (keep - 1))]:
-        shutil.rmtree(old, ignore_errors=True)
     return final
 
 
@@ -144,7 +157,8 @@ def step_of(path: Path) -> int | None:
 
 
 def remove_stale_partials(run_dir: Path) -> list[Path]:
-    """Remove ``.step_*.partial-<pid>`` folders left by writers that are gone; returns them.
+    """Remove the ``.step_*.partial-<pid>`` and ``.best.partial-<pid>`` folders left by writers
+    that are gone; returns them.
 
     A partial whose process is still alive is another writer's save in flight
     and is left alone (a dead writer's pid reused by another process is kept

@@ -32,10 +32,12 @@ import numpy as np
 import torch
 
 from lirl.agents.checkpoint import (
+    BEST,
     load_checkpoint,
     refused_unless_it_fits,
     remove_stale_partials,
     restore_newest,
+    save_best,
     save_checkpoint,
     step_of,
 )
@@ -79,6 +81,7 @@ class RunState:
     curriculum: CurriculumProgress | None = None
     warm_steps: int = 0  # env steps the DAgger warm start took (0: not run yet)
     seconds: float = 0.0  # training wall-clock, summed over the calls that resumed the run
+    best_score: float | None = None  # best periodic evaluation so far (checkpoints/best)
     _clock_origin: float | None = field(default=None, repr=False, compare=False)
 
     @classmethod
@@ -97,11 +100,12 @@ class RunState:
         return time.monotonic() - self._clock_origin
 
     def state_dict(self) -> dict[str, Any]:
-        state = {
+        state: dict[str, Any] = {
             "step": self.step,
             "episodes": self.episodes,
             "warm_steps": self.warm_steps,
             "seconds": self.elapsed(),
+            "best_score": self.best_score,
             "numpy_rng": self.rng.bit_generator.state,
             "torch_rng": torch.get_rng_state(),
         }
@@ -116,6 +120,8 @@ class RunState:
         self.episodes = int(state["episodes"])
         self.warm_steps = int(state.get("warm_steps", 0))
         self.seconds = float(state.get("seconds", 0.0))
+        best = state.get("best_score")
+        self.best_score = None if best is None else float(best)
         self._clock_origin = None
         self.rng.bit_generator.state = state["numpy_rng"]
         torch.set_rng_state(state["torch_rng"])
@@ -266,6 +272,7 @@ def _restore(path: Path, wanted: RunConfig, out_dir: Path) -> Run:
             if arrays is None:
                 raise CheckpointError(f"{path}: has no replay buffer to resume from")
             buffer.load_state_arrays(arrays)
+    state.best_score = _best_kept(out_dir, state.best_score)
     if buffer is not None:
         # The envs restart: their open episodes end here, as truncations.
         pending = buffer.truncate_pending()
@@ -276,18 +283,50 @@ def _restore(path: Path, wanted: RunConfig, out_dir: Path) -> Run:
     )
 
 
-def save(run: Run) -> Path:
-    payload = {
+def _payload(run: Run) -> dict[str, Any]:
+    return {
         "config": config_to_dict(run.config),
         "agent": run.agent.state_dict(),
         "run": run.state.state_dict(),
         "agent_name": run.config.agent,
     }
+
+
+def save(run: Run) -> Path:
     arrays = run.buffer.state_arrays() if run.buffer is not None else None
     run.last_checkpoint = save_checkpoint(
-        run.out_dir, run.state.step, payload, arrays, keep=run.config.keep_checkpoints
+        run.out_dir, run.state.step, _payload(run), arrays, keep=run.config.keep_checkpoints
     )
     return run.last_checkpoint
+
+
+def _best_kept(out_dir: Path, saved: float | None) -> float | None:
+    """The score to beat after a resume: a best written after the checkpoint resumed from
+    (the run was killed in between) still stands until a later evaluation beats it."""
+    best = out_dir / "checkpoints" / BEST
+    if not best.is_dir():
+        return saved
+    try:
+        kept = load_checkpoint(best, with_buffer=False)[0]["run"].get("best_score")
+    except (CheckpointError, KeyError):
+        return saved  # a damaged best is replaced by the next evaluation
+    scores = [float(x) for x in (saved, kept) if x is not None]
+    return max(scores) if scores else None
+
+
+def _keep_best(run: Run, result: dict[str, float]) -> None:
+    """Write ``checkpoints/best`` when this evaluation beats every earlier one.
+
+    Policies swing between checkpoints a few thousand updates apart (docs/training.md),
+    so the newest is not the one to ship; SB3's EvalCallback keeps the best the same way.
+    The score is coverage on a coverage world, the mean return elsewhere.
+    """
+    score = result.get("coverage", result.get("return"))
+    if score is None or not np.isfinite(score):
+        return
+    if run.state.best_score is None or score > run.state.best_score:
+        run.state.best_score = float(score)
+        save_best(run.out_dir, run.state.step, _payload(run))
 
 
 def train(config: RunConfig, out_dir: Path, resume: bool = False, overwrite: bool = False) -> Run:
@@ -421,13 +460,13 @@ def _true_next_obs(next_obs: Any, infos: dict[str, Any], done: np.ndarray) -> An
 EVAL_METRICS = ("coverage", "t95_min", "path_efficiency", "collisions_per_min", "t95_over_bound")
 
 
-def _evaluate(run: Run, log: RunLog) -> None:
+def _evaluate(run: Run, log: RunLog) -> dict[str, float]:
     """Score the deterministic policy: the harness's paper metrics on a coverage world."""
     from lirl.evaluation.harness import run_episode, summarize
 
     cfg = run.config
     if cfg.eval_episodes == 0:
-        return
+        return {}
     env = make_env(cfg)
     try:
         assert isinstance(env.action_space, gym.spaces.Box)
@@ -446,6 +485,7 @@ def _evaluate(run: Run, log: RunLog) -> None:
     finally:
         env.close()
     log.scalars(result, run.state.step, prefix="eval/")
+    return result
 
 
 def _periodic(run: Run, log: RunLog, previous: int) -> None:
@@ -454,7 +494,7 @@ def _periodic(run: Run, log: RunLog, previous: int) -> None:
         log.scalars(run.last_metrics, step, prefix="train/")
         log.tick(step)
     if _crossed(step, previous, cfg.eval_every):
-        _evaluate(run, log)
+        _keep_best(run, _evaluate(run, log))
     if _crossed(step, previous, cfg.checkpoint_every):
         save(run)
 

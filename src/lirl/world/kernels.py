@@ -74,7 +74,10 @@ def sweep_motion(
     Every sub-step end is checked against the feasibility grid, whose
     infeasible band around an obstacle is wider than a cell, so no wall can
     be tunnelled through at any speed. On a collision the robot stays at the
-    last feasible sub-step. ``pose`` is updated in place; sub-step positions
+    last feasible sub-step, but still turns by the whole ω·dt: a circular robot's
+    footprint does not change as it turns, so a wall never blocks the rotation
+    (freezing the heading too left a robot that pushes forward while turning stuck
+    against the wall for good). ``pose`` is updated in place; sub-step positions
     are written to ``track`` (rows of x, y). Returns (points, collided, length).
     """
     inv_cell = 1.0 / cell
@@ -88,7 +91,7 @@ def sweep_motion(
     length = 0.0
     collided = False
     points = 1
-    for _ in range(steps):
+    for k in range(steps):
         i = min(max(int(y * inv_cell), 0), speed_factor.shape[0] - 1)
         j = min(max(int(x * inv_cell), 0), speed_factor.shape[1] - 1)
         speed = v * speed_factor[i, j]
@@ -102,6 +105,7 @@ def sweep_motion(
             ny = y - radius * (math.cos(theta + turn) - math.cos(theta))
         if not is_feasible(feasible, nx, ny, inv_cell):
             collided = True
+            theta += turn * (steps - k)  # this sub-step's turn and the ones left, in place
             break
         length += abs(speed) * h
         x, y = nx, ny
