@@ -58,7 +58,11 @@ def _summary(result: dict[str, Any]) -> str:
     if config.get("maps"):  # a corpus: its env is the first map's
         world = f"{len(config['maps'])} maps ({', '.join(Path(m).stem for m in config['maps'])})"
     policy = "sampled actions" if config.get("stochastic") else "mean action"
-    parts = [f"{world}, seeds {config.get('seed', '?')}+{config.get('episodes', '?')}, {policy}"]
+    episodes = config.get("episodes", "?")
+    runs = f"{episodes} episode{'' if episodes == 1 else 's'}"
+    if config.get("maps"):
+        runs += " per map"
+    parts = [f"{world}, {runs} from seed {config.get('seed', '?')}, {policy}"]
     for key in ("coverage", "t95_min", "collisions_per_min"):
         if key in summary:
             mean = summary[key]["mean"]  # None where no episode reached it (t95)
