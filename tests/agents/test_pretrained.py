@@ -95,7 +95,8 @@ def test_a_card_line_names_a_corpus_and_whether_actions_were_sampled() -> None:
         "summary": {"coverage": {"mean": 54.8}, "t95_min": {"mean": None}},
     }
     line = _summary(corpus)
-    assert line.startswith("2 maps (a, b), 1 episode per map from seed 0, sampled actions") and "coverage 54.8" in line
+    assert line.startswith("2 maps (a, b), 1 episode per map from seed 0, sampled actions")
+    assert "coverage 54.8" in line
     assert "t95_min not reached" in line  # a JSON null where no episode reached 95 %
     assert "mean action" in _summary({"config": {"env": {"map_path": "/maps/a.png"}}})
     partly = {"summary": {"t95_min": {"mean": 243.0, "n": 2, "not_reached": 10}}}
