@@ -66,6 +66,22 @@ def test_the_rl_cpp_preset_is_the_robot_of_jonnarth_et_al(room_file: Path) -> No
     assert "Jonnarth" in PRESETS["rl-cpp"].source
 
 
+def test_the_large_preset_magnifies_the_rl_cpp_sensor_and_keeps_the_robot(
+    room_file: Path,
+) -> None:
+    rooms = build_env_config(map_path=room_file, meters_per_pixel=0.0375, preset="rl-cpp")
+    for scenario in ("office", "warehouse", "outdoor"):
+        large = build_env_config(scenario=scenario, preset="rl-cpp-large")
+        default = EnvConfig.for_scenario(scenario)
+        assert (large.robot, large.episode) == (default.robot, default.episode)
+        assert large.coverage == default.coverage
+        assert large.cell_size / rooms.cell_size == pytest.approx(10 / 3)
+        assert large.lidar.max_range / rooms.lidar.max_range == pytest.approx(10 / 3, rel=1e-3)
+        # A policy trained with --preset rl-cpp takes these observations.
+        spaces = [gym.make("lirl/Coverage-v0", config=c).observation_space for c in (rooms, large)]
+        assert spaces[0] == spaces[1]
+
+
 def test_train_stores_the_absolute_map_path(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -16,7 +16,7 @@ from lirl.world.overrides import PRESETS, settable_keys
 def add_world_options(parser: argparse.ArgumentParser) -> None:
     presets = "; ".join(f"{name}: {preset.source}" for name, preset in PRESETS.items())
     parser.add_argument(
-        "--preset", choices=sorted(PRESETS), help=f"a named robot and sensor ({presets})"
+        "--preset", choices=sorted(PRESETS), help=f"a named robot or sensor ({presets})"
     )
     parser.add_argument(
         "--config",

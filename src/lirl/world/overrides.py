@@ -40,6 +40,13 @@ class Preset:
 
 
 RL_CPP_STEPS, RL_CPP_STALL_STEPS, RL_CPP_DT = 50_000, 5_000, 0.5
+RL_CPP_SENSOR = {
+    "lidar.beams": 24,
+    "lidar.observed_beams": 24,
+    "lidar.field_of_view": math.radians(345.0),
+}
+RL_CPP_LARGE_CELL, RL_CPP_LARGE_RANGE = 0.125, 11.67
+"""The rl-cpp grid (0.0375 m) and lidar range (3.5 m) magnified 10/3 times, range rounded."""
 PRESETS: dict[str, Preset] = {
     "rl-cpp": Preset(
         values={
@@ -48,9 +55,7 @@ PRESETS: dict[str, Preset] = {
             "robot.max_linear_speed": 0.26,
             "robot.max_angular_speed": 1.0,
             "episode.dt": RL_CPP_DT,
-            "lidar.beams": 24,
-            "lidar.observed_beams": 24,
-            "lidar.field_of_view": math.radians(345.0),
+            **RL_CPP_SENSOR,
             "lidar.max_range": 3.5,
             "coverage.sensing_range": 3.5,
             "episode.max_time": RL_CPP_STEPS * RL_CPP_DT,
@@ -62,6 +67,19 @@ PRESETS: dict[str, Preset] = {
             "step_size 0.5 s, 24 lidar rays over 345° to 3.5 m, exploration covers what the "
             "lidar sees; eval.py caps an episode at 50,000 steps and 5,000 steps without new "
             "coverage"
+        ),
+    ),
+    "rl-cpp-large": Preset(
+        values={
+            **RL_CPP_SENSOR,
+            "cell_size": RL_CPP_LARGE_CELL,
+            "lidar.max_range": RL_CPP_LARGE_RANGE,
+        },
+        source=(
+            "the rl-cpp grid and lidar magnified 10/3 times (cells of 0.125 m, 24 rays over "
+            "345° to 11.67 m) for the larger robots of office, warehouse and outdoor, whose "
+            "robot, speeds, episode and coverage stay: a policy trained with --preset rl-cpp "
+            "sees these worlds near the scale of its rooms"
         ),
     ),
 }
