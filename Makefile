@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml constraints.txt
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/lirl demo --out runs/demo
+	$(BIN)/lirl demo --stochastic --out runs/demo
 	$(BIN)/lirl demo --scenario room --stochastic --out runs/demo-room
 
 lint: $(STAMP)

@@ -70,3 +70,17 @@ def test_the_room_demo_draws_a_room_for_the_learned_agent_s_own_robot(tmp_path: 
     length = {agent: e["path_length_m"] for agent, e in first["episodes"].items()}
     assert sampled["spiral-stc"]["path_length_m"] == length["spiral-stc"]
     assert sampled[str(run)]["path_length_m"] != length[str(run)]  # only the learned one samples
+
+
+def test_the_office_demo_drives_the_rooms_agent_with_the_large_sensor(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from lirl.commands import demo
+
+    monkeypatch.setattr(pretrained, "available_models", lambda models_dir=None: {"sac-rooms": {}})
+    assert demo.shipped_agent("office") == ("pretrained:sac-rooms", "rl-cpp-large")
+    assert demo.shipped_agent("outdoor") == (None, None)
+    world = walled_room(tmp_path)
+    args = ["demo", "--map", str(world.map_path), "--meters-per-pixel", "0.075"]
+    assert main([*args, "--preset", "rl-cpp-large", "--out", str(tmp_path / "demo")]) == 2
+    assert "--preset sets the sensor of a --scenario world" in capsys.readouterr().err

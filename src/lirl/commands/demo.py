@@ -3,7 +3,9 @@ best classical planner on the office, with both paths, their coverage over time 
 
 ``--scenario room`` draws a furnished room from ``--seed`` (as the curriculum does) for
 the room agent. On a map file or room, a learned agent drives with the robot and sensor
-it was trained with, so its observations mean what they meant in training. Where no
+it was trained with, so its observations mean what they meant in training. On a
+scenario where only the rooms agent ships, both contenders run with the scenario's robot
+and the ``rl-cpp-large`` sensor, which shows that agent its rooms' scale. Where no
 learned agent ships for the world yet, the planner runs alone and the demo says so;
 everything it needs is in the package, so it works offline.
 """
@@ -16,14 +18,19 @@ import math
 from pathlib import Path
 from typing import Any
 
-DEMO_MODELS = {
-    "office": ("lirl-office", "sac-office"),
-    "warehouse": ("lirl-warehouse", "sac-warehouse"),
-    "outdoor": ("lirl-outdoor", "sac-outdoor"),
-    "mapfile": ("lirl-rooms", "sac-rooms"),
-    "room": ("lirl-rooms", "sac-rooms"),
+from lirl.world.overrides import PRESETS
+
+ROOMS_ON_A_SCENARIO = ("sac-rooms", "rl-cpp-large")
+DEMO_MODELS: dict[str, tuple[tuple[str, str | None], ...]] = {
+    "office": (("lirl-office", None), ("sac-office", None), ROOMS_ON_A_SCENARIO),
+    "warehouse": (("lirl-warehouse", None), ("sac-warehouse", None), ROOMS_ON_A_SCENARIO),
+    "outdoor": (("lirl-outdoor", None), ("sac-outdoor", None)),
+    "mapfile": (("lirl-rooms", None), ("sac-rooms", None)),
+    "room": (("lirl-rooms", None), ("sac-rooms", None)),
 }
-"""The shipped models the demo tries for each world, best first."""
+"""The shipped models the demo tries for each world, best first, each with the sensor
+preset it drives that world with (outdoor is left out of the rooms agent's reach: it
+explored 7 % there, docs/training.md)."""
 
 TABLE = (
     ("coverage", "coverage %"),  # the harness reports coverage in per cent
@@ -50,6 +57,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--agent", help="learned agent: pretrained:NAME or a checkpoint (default: the shipped one)"
     )
+    parser.add_argument(
+        "--preset",
+        choices=sorted(PRESETS),
+        help="sensor preset of a --scenario world, e.g. rl-cpp-large for a rooms agent "
+        "(default: the one the shipped agent needs)",
+    )
     parser.add_argument("--planner", help="classical planner (default: the best for the world)")
     parser.add_argument(
         "--stochastic",
@@ -63,14 +76,21 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=run)
 
 
-def _world(args: argparse.Namespace, learned: str | None) -> Any:
-    """The demo's world: a scenario, or a map file / drawn room driven with the learned
-    agent's robot and sensor (the small indoor robot where it trained on no map file)."""
+def _world(args: argparse.Namespace, learned: str | None, preset: str | None) -> Any:
+    """The demo's world: a scenario (with ``preset``), or a map file / drawn room driven
+    with the learned agent's robot and sensor (the small indoor robot where it trained on
+    no map file)."""
     from lirl.world.config import EnvConfig
     from lirl.world.curriculum import RL_CPP_METERS_PER_PIXEL
+    from lirl.world.overrides import build_env_config
 
     if args.map is None and args.scenario != "room":
-        return EnvConfig.for_scenario(args.scenario)
+        return build_env_config(scenario=args.scenario, preset=preset)
+    if args.preset is not None:
+        raise ValueError(
+            "--preset sets the sensor of a --scenario world; on a map or room the learned "
+            "agent drives with the robot and sensor it was trained with"
+        )
     trained = _trained_map_world(learned)
     if args.map is not None:
         if args.meters_per_pixel is None:
@@ -127,13 +147,17 @@ def _draw_room(world: Any, seed: int, out: Path) -> Path:
     return path
 
 
-def shipped_agent(world: str) -> str | None:
-    """``pretrained:NAME`` of the best shipped model for ``world`` (a DEMO_MODELS key)."""
+def shipped_agent(world: str) -> tuple[str | None, str | None]:
+    """``pretrained:NAME`` of the best shipped model for ``world`` (a DEMO_MODELS key) and
+    the sensor preset it drives that world with; ``(None, None)`` where none ships."""
     from lirl.agents.pretrained import available_models
 
     shipped = available_models()
-    names = DEMO_MODELS.get(world, ())
-    return next((f"pretrained:{n}" for n in names if n in shipped), None)
+    candidates = DEMO_MODELS.get(world, ())
+    return next(
+        ((f"pretrained:{name}", preset) for name, preset in candidates if name in shipped),
+        (None, None),
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -142,8 +166,8 @@ def run(args: argparse.Namespace) -> int:
     from lirl.evaluation.report import plot_episode_curves, write_json
 
     where = "mapfile" if args.map is not None else args.scenario
-    learned = args.agent or shipped_agent(where)
-    world = _world(args, learned)
+    learned, preset = (args.agent, args.preset) if args.agent else shipped_agent(where)
+    world = _world(args, learned, args.preset or preset)
     contenders = {"planner": args.planner or best_controller_name(world)}
     if learned is not None:
         contenders["learned"] = learned
@@ -168,6 +192,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"no learned agent ships for {where} yet (see `lirl models`): the planner ran alone")
     else:
         print(_verdict(episodes))
+    if args.map is None and args.scenario != "room" and (args.preset or preset):
+        print(f"both ran with the {args.preset or preset} sensor preset (lirl eval --preset)")
     print(f"paths, coverage.png and metrics.json in {args.out}")
     return 0
 
