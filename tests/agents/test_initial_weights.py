@@ -65,3 +65,27 @@ def test_a_shipped_model_gives_its_encoder_and_actor() -> None:
         agent.policy_modules().state_dict(), shipped.agent.policy_modules().state_dict()
     )
     assert _same_tensors(agent.critic.state_dict(), critic_before)  # no critic ships
+
+
+def test_the_critic_warm_up_holds_the_actor_and_alpha_while_the_critic_learns(
+    tmp_path: Path,
+) -> None:
+    world = walled_room(tmp_path)
+    train(tiny_map_run(world, total_steps=40, learning_starts=8), tmp_path / "old")
+    start = build_run(tiny_map_run(world, init_from=str(tmp_path / "old")), tmp_path / "start")
+    before = start.agent.state_dict()
+    start.release()
+    warm = tiny_map_run(world, init_from=str(tmp_path / "old"), learning_starts=8)
+    held = train(replace(warm, total_steps=30, critic_warmup=100), tmp_path / "held")
+    after = held.agent.state_dict()
+    assert _same_tensors(before["actor"], after["actor"])
+    assert torch.equal(before["log_alpha"], after["log_alpha"])
+    assert not _same_tensors(before["online"], after["online"])  # the critic learned
+    moved = train(replace(warm, total_steps=30, critic_warmup=12), tmp_path / "moved")
+    assert not _same_tensors(before["actor"], moved.agent.state_dict()["actor"])
+
+
+def test_the_critic_warm_up_is_for_sac_alone(tmp_path: Path) -> None:
+    world = walled_room(tmp_path)
+    with pytest.raises(ValueError, match="critic warm-up holds a SAC actor"):
+        replace(tiny_map_run(world), agent="ddpg", critic_warmup=10)

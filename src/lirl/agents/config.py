@@ -329,6 +329,10 @@ class RunConfig:
     warm_start: DaggerConfig | None = None  # DAgger-trained actor before the SAC loop
     # A checkpoint, run directory or pretrained:NAME whose weights a new run starts from.
     init_from: str | None = None
+    # SAC: env steps after learning_starts in which updates train only the critics and V,
+    # so a critic brought from another world (init_from) learns this one before it
+    # steers the actor.
+    critic_warmup: int = 0
 
     def __post_init__(self) -> None:
         _require(
@@ -394,6 +398,14 @@ class RunConfig:
         _require(
             self.init_from is None or (isinstance(self.init_from, str) and bool(self.init_from)),
             f"init_from must be a checkpoint, run directory or pretrained:NAME: {self.init_from!r}",
+        )
+        _require(
+            isinstance(self.critic_warmup, int) and self.critic_warmup >= 0,
+            f"critic_warmup must be an integer ≥ 0: {self.critic_warmup!r}",
+        )
+        _require(
+            self.critic_warmup == 0 or self.agent == "sac",
+            f"the critic warm-up holds a SAC actor: use it with sac, not {self.agent}",
         )
         _require(
             self.warm_start is None or self.agent == "sac",

@@ -86,6 +86,9 @@ class SAC:
         self.target_fn: TargetFn = TARGETS[cfg.q_target]
         self.to(self.device)
         self.updates = 0
+        # False: updates train the critics and V only, the actor and α stay (a critic
+        # warm-up, RunConfig.critic_warmup); their gradients stay None, so Adam skips them.
+        self.learn_policy = True
 
     def to(self, device: torch.device) -> None:
         for m in (self.online, self.target, self.actor):
@@ -145,9 +148,11 @@ class SAC:
         v_target = (q_pi - alpha * log_prob).detach()
         value_loss = (self.value(features) - v_target).pow(2).mean()
         alpha_loss = -(self.log_alpha.exp() * (log_prob.detach() + self.target_entropy)).mean()
-        total = critic_loss + actor_loss + value_loss
-        if self.config.learn_alpha:
-            total = total + alpha_loss
+        total = critic_loss + value_loss
+        if self.learn_policy:
+            total = total + actor_loss
+            if self.config.learn_alpha:
+                total = total + alpha_loss
         parts = {
             "loss/critic": critic_loss.detach(),
             "loss/actor": actor_loss.detach(),

@@ -528,6 +528,8 @@ def _off_policy(run: Run, log: RunLog, csv_out: EpisodeCsv) -> None:
             previous = state.step
             obs = _collect(run, envs, obs, episodes)
             if state.step >= cfg.learning_starts and len(buffer) >= agent.batch_size:
+                if cfg.critic_warmup:
+                    agent.learn_policy = state.step >= cfg.learning_starts + cfg.critic_warmup
                 rounds = _crossed(state.step, previous, cfg.update_every)
                 for _ in range(rounds * cfg.gradient_steps):
                     run.last_metrics = agent.update(

@@ -42,6 +42,7 @@ FLAG_PATHS: dict[str, tuple[str, ...]] = {
     "--max-seconds": ("max_seconds",),
     "--feature-dim": ("encoder.feature_dim",),
     "--init-from": ("init_from",),
+    "--critic-warmup": ("critic_warmup",),
 }
 ENV_FLAGS = "--scenario/--map/--preset/--config/--coverage/--set"
 NEW_RUN_DEFAULTS: dict[str, Any] = {"eval_episodes": 1}  # one episode keeps evaluation cheap
@@ -103,6 +104,13 @@ def add_parser(subparsers: Any) -> None:
         metavar="CKPT|RUN|pretrained:NAME",
         help="start a new run from these weights (fine-tuning): a checkpoint or run gives "
         "the whole agent, a shipped model its encoder and actor",
+    )
+    parser.add_argument(
+        "--critic-warmup",
+        type=int,
+        metavar="STEPS",
+        help="sac: env steps after --learning-starts in which only the critics learn and the "
+        "actor and α stay, so a critic from another world learns this one first (default 0)",
     )
     parser.add_argument(
         "--max-seconds",
