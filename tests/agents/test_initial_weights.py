@@ -67,7 +67,7 @@ def test_a_shipped_model_gives_its_encoder_and_actor() -> None:
     assert _same_tensors(agent.critic.state_dict(), critic_before)  # no critic ships
 
 
-def test_the_critic_warm_up_holds_the_actor_and_alpha_while_the_critic_learns(
+def test_the_critic_warm_up_holds_the_policy_and_alpha_while_the_critic_learns(
     tmp_path: Path,
 ) -> None:
     world = walled_room(tmp_path)
@@ -80,7 +80,9 @@ def test_the_critic_warm_up_holds_the_actor_and_alpha_while_the_critic_learns(
     after = held.agent.state_dict()
     assert _same_tensors(before["actor"], after["actor"])
     assert torch.equal(before["log_alpha"], after["log_alpha"])
-    assert not _same_tensors(before["online"], after["online"])  # the critic learned
+    encoder = {k: v for k, v in after["online"].items() if k.startswith("encoder.")}
+    assert encoder and all(torch.equal(before["online"][k], v) for k, v in encoder.items())
+    assert not _same_tensors(before["online"], after["online"])  # the critic heads learned
     moved = train(replace(warm, total_steps=30, critic_warmup=12), tmp_path / "moved")
     assert not _same_tensors(before["actor"], moved.agent.state_dict()["actor"])
 

@@ -329,9 +329,9 @@ class RunConfig:
     warm_start: DaggerConfig | None = None  # DAgger-trained actor before the SAC loop
     # A checkpoint, run directory or pretrained:NAME whose weights a new run starts from.
     init_from: str | None = None
-    # SAC: env steps after learning_starts in which updates train only the critics and V,
-    # so a critic brought from another world (init_from) learns this one before it
-    # steers the actor.
+    # SAC: env steps after learning_starts in which updates train only the critic and V
+    # heads (the encoder and actor, the policy, stay), so a critic brought from another
+    # world (init_from) learns this one before it steers the actor.
     critic_warmup: int = 0
 
     def __post_init__(self) -> None:

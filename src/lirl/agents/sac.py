@@ -86,8 +86,9 @@ class SAC:
         self.target_fn: TargetFn = TARGETS[cfg.q_target]
         self.to(self.device)
         self.updates = 0
-        # False: updates train the critics and V only, the actor and α stay (a critic
-        # warm-up, RunConfig.critic_warmup); their gradients stay None, so Adam skips them.
+        # False: updates train the critic and V heads only; the encoder, the actor and α
+        # stay, so the policy does not move (a critic warm-up, RunConfig.critic_warmup).
+        # Their gradients stay None, so Adam skips them.
         self.learn_policy = True
 
     def to(self, device: torch.device) -> None:
@@ -120,6 +121,8 @@ class SAC:
         """The summed loss of one update and its parts (steps 1–6 of the module doc)."""
         alpha = self.alpha
         features = self.encoder(batch.obs)
+        if not self.learn_policy:
+            features = features.detach()  # the encoder is the policy's too: it stays
         with torch.no_grad():
             inputs = TargetInputs(
                 batch=batch,

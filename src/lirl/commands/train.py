@@ -109,8 +109,9 @@ def add_parser(subparsers: Any) -> None:
         "--critic-warmup",
         type=int,
         metavar="STEPS",
-        help="sac: env steps after --learning-starts in which only the critics learn and the "
-        "actor and α stay, so a critic from another world learns this one first (default 0)",
+        help="sac: env steps after --learning-starts in which only the critic heads learn and "
+        "the policy (encoder, actor) and α stay, so a critic from another world learns this "
+        "one first (default 0)",
     )
     parser.add_argument(
         "--max-seconds",
