@@ -99,5 +99,10 @@ def test_a_card_line_names_a_corpus_and_whether_actions_were_sampled() -> None:
     assert "coverage 54.8" in line
     assert "t95_min not reached" in line  # a JSON null where no episode reached 95 %
     assert "mean action" in _summary({"config": {"env": {"map_path": "/maps/a.png"}}})
+    office = {"env": {"scenario": "office", "map_seed": 0, "cell_size": 0.125}}
+    office["env"]["lidar"] = {"observed_beams": 24, "max_range": 11.67}
+    assert _summary({"config": office}).startswith(
+        "office map_seed=0 (cells of 0.125 m, 24-ray lidar to 11.67 m), "
+    )
     partly = {"summary": {"t95_min": {"mean": 243.0, "n": 2, "not_reached": 10}}}
     assert "t95_min 243 (2 reached, 10 did not)" in _summary(partly)

@@ -55,6 +55,12 @@ def _summary(result: dict[str, Any]) -> str:
     config, summary = result.get("config", {}), result.get("summary", {})
     env = config.get("env", {})
     world = env.get("map_path") or f"{env.get('scenario', '?')} map_seed={env.get('map_seed')}"
+    if not env.get("map_path") and "lidar" in env:  # a scenario: its sensor may be a preset's
+        lidar = env["lidar"]
+        world += (
+            f" (cells of {env['cell_size']:g} m, {lidar['observed_beams']}-ray lidar to "
+            f"{lidar['max_range']:g} m)"
+        )
     if config.get("maps"):  # a corpus: its env is the first map's
         world = f"{len(config['maps'])} maps ({', '.join(Path(m).stem for m in config['maps'])})"
     policy = "sampled actions" if config.get("stochastic") else "mean action"
