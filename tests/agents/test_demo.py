@@ -80,6 +80,12 @@ def test_the_office_demo_drives_the_rooms_agent_with_the_large_sensor(
     monkeypatch.setattr(pretrained, "available_models", lambda models_dir=None: {"sac-rooms": {}})
     assert demo.shipped_agent("office") == ("pretrained:sac-rooms", "rl-cpp-large")
     assert demo.shipped_agent("outdoor") == (None, None)
+    monkeypatch.setattr(
+        pretrained,
+        "available_models",
+        lambda models_dir=None: {"sac-rooms": {}, "sac-warehouse": {}},
+    )
+    assert demo.shipped_agent("warehouse") == ("pretrained:sac-warehouse", "rl-cpp-large")
     world = walled_room(tmp_path)
     args = ["demo", "--map", str(world.map_path), "--meters-per-pixel", "0.075"]
     assert main([*args, "--preset", "rl-cpp-large", "--out", str(tmp_path / "demo")]) == 2

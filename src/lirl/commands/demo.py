@@ -4,8 +4,9 @@ best classical planner on the office, with both paths, their coverage over time 
 ``--scenario room`` draws a furnished room from ``--seed`` (as the curriculum does) for
 the room agent. On a map file or room, a learned agent drives with the robot and sensor
 it was trained with, so its observations mean what they meant in training. On a
-scenario where only the rooms agent ships, both contenders run with the scenario's robot
-and the ``rl-cpp-large`` sensor, which shows that agent its rooms' scale. Where no
+scenario, the shipped agents (the rooms agent, or it fine-tuned there) see the world
+through the ``rl-cpp-large`` sensor, and both contenders run with the scenario's robot
+and that sensor. Where no
 learned agent ships for the world yet, the planner runs alone and the demo says so;
 everything it needs is in the package, so it works offline.
 """
@@ -20,17 +21,19 @@ from typing import Any
 
 from lirl.world.overrides import PRESETS
 
-ROOMS_ON_A_SCENARIO = ("sac-rooms", "rl-cpp-large")
+LARGE = "rl-cpp-large"
+ROOMS_ON_A_SCENARIO = ("sac-rooms", LARGE)
 DEMO_MODELS: dict[str, tuple[tuple[str, str | None], ...]] = {
-    "office": (("lirl-office", None), ("sac-office", None), ROOMS_ON_A_SCENARIO),
-    "warehouse": (("lirl-warehouse", None), ("sac-warehouse", None), ROOMS_ON_A_SCENARIO),
+    "office": (("lirl-office", None), ("sac-office", LARGE), ROOMS_ON_A_SCENARIO),
+    "warehouse": (("lirl-warehouse", None), ("sac-warehouse", LARGE), ROOMS_ON_A_SCENARIO),
     "outdoor": (("lirl-outdoor", None), ("sac-outdoor", None)),
     "mapfile": (("lirl-rooms", None), ("sac-rooms", None)),
     "room": (("lirl-rooms", None), ("sac-rooms", None)),
 }
 """The shipped models the demo tries for each world, best first, each with the sensor
-preset it drives that world with (outdoor is left out of the rooms agent's reach: it
-explored 7 % there, docs/training.md)."""
+preset it drives that world with: the scenario agents are the rooms agent fine-tuned
+with that sensor (outdoor is left out of the rooms agent's reach: it explored 7 % there,
+docs/training.md)."""
 
 TABLE = (
     ("coverage", "coverage %"),  # the harness reports coverage in per cent
