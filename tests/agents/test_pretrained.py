@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from lirl.agents.config import RunConfig
 from lirl.agents.controller import load_policy_controller
 from lirl.agents.pretrained import available_models, export_policy, load_pretrained
 from lirl.agents.training import train
@@ -67,6 +69,26 @@ def test_a_policy_refuses_an_env_with_other_observations(
     )
     with pytest.raises(ValueError, match="does not match this env"):
         controller.reset(CoverageEnv(other))
+
+
+def test_a_refused_env_names_the_preset_the_policy_was_trained_with(tmp_path: Path) -> None:
+    from lirl.agents.controller import training_world
+    from lirl.world.overrides import build_env_config
+
+    room_file = walled_room(tmp_path).map_path
+
+    large = build_env_config(scenario="warehouse", preset="rl-cpp-large")
+    config = RunConfig(agent="sac", env_id="lirl/Coverage-v0")
+    config = replace(config, env_kwargs={"config": large.to_dict()})
+    assert training_world(config) == (
+        "lirl/Coverage-v0 with cells of 0.125 m and a 24-ray lidar to 11.67 m; "
+        "run it with --preset rl-cpp-large"
+    )
+    rooms = build_env_config(map_path=room_file, meters_per_pixel=0.0375, preset="rl-cpp")
+    rooms_run = replace(config, env_kwargs={"config": rooms.to_dict()})
+    assert training_world(rooms_run).endswith("--preset rl-cpp")
+    plain = replace(config, env_kwargs={"config": EnvConfig.for_scenario("office").to_dict()})
+    assert "--preset" not in training_world(plain)
 
 
 def test_cli_lists_models_and_unknown_names_list_the_choices(

@@ -58,8 +58,8 @@ class PolicyController:
             torch.manual_seed(self.seed)
         if self.observation_space is not None and env.observation_space != self.observation_space:
             raise ValueError(
-                f"the checkpoint's observation space (trained on {self.trained_on}: "
-                f"{self.observation_space}) does not match this env's {env.observation_space}"
+                f"the checkpoint's observation space {self.observation_space} does not match "
+                f"this env's {env.observation_space}; it was trained on {self.trained_on}"
             )
 
     def act(self, observation: Any, info: dict[str, Any] | None = None) -> np.ndarray:
@@ -112,6 +112,24 @@ def saved_run_config(path: str | Path) -> RunConfig:
     return restore_from(Path(path), read)[1]
 
 
+def training_world(config: RunConfig) -> str:
+    """Where ``config`` trained, with the sensor its observations depend on and the preset
+    that gives it, so a refused env says what to run the policy with."""
+    from lirl.world.config import EnvConfig
+    from lirl.world.overrides import matching_preset
+
+    saved = config.env_kwargs.get("config")
+    if not isinstance(saved, dict) or "lidar" not in saved:
+        return config.env_id
+    world = EnvConfig.from_dict(saved)
+    text = (
+        f"{config.env_id} with cells of {world.cell_size:g} m and a "
+        f"{world.lidar.observed_beams}-ray lidar to {world.lidar.max_range:g} m"
+    )
+    preset = matching_preset(world)
+    return text if preset is None else f"{text}; run it with --preset {preset}"
+
+
 def load_policy_controller(
     path: str | Path, deterministic: bool = True, seed: int | None = None
 ) -> PolicyController:
@@ -126,6 +144,6 @@ def load_policy_controller(
         env.action_space,
         deterministic=deterministic,
         observation_space=env.observation_space,
-        trained_on=config.env_id,
+        trained_on=training_world(config),
         seed=seed,
     )

@@ -20,7 +20,7 @@ import torch
 
 from lirl.agents.checkpoint import file_sha256, load_checkpoint, resolve_checkpoint
 from lirl.agents.config import RunConfig, config_from_dict, config_to_dict
-from lirl.agents.controller import PolicyController, load_agent
+from lirl.agents.controller import PolicyController, load_agent, training_world
 from lirl.agents.factory import make_agent
 from lirl.agents.sac import SAC
 
@@ -113,7 +113,12 @@ def load_pretrained(
     agent = make_agent(config, space, action_space)
     agent.policy_modules().load_state_dict(payload["policy"])
     return PolicyController(
-        agent, action_space, deterministic=deterministic, observation_space=space, seed=seed
+        agent,
+        action_space,
+        deterministic=deterministic,
+        observation_space=space,
+        trained_on=training_world(config),
+        seed=seed,
     )
 
 

@@ -85,6 +85,27 @@ PRESETS: dict[str, Preset] = {
 }
 
 
+def matching_preset(config: EnvConfig) -> str | None:
+    """The first preset whose every value ``config`` already has, or None: what a user
+    passes to run a policy in the world it was trained in."""
+
+    def value(key: str) -> Any:
+        owner: Any = config
+        for part in key.split("."):
+            owner = getattr(owner, part)
+        return owner
+
+    def same(a: Any, b: Any) -> bool:
+        if isinstance(a, float) or isinstance(b, float):
+            return math.isclose(a, b, rel_tol=1e-9)
+        return bool(a == b)
+
+    for name, preset in PRESETS.items():
+        if all(same(value(key), wanted) for key, wanted in preset.values.items()):
+            return name
+    return None
+
+
 def settable_keys() -> list[str]:
     """Every key ``--set`` and a config file accept (besides a file's ``changes``)."""
     keys = list(TOP_LEVEL)
