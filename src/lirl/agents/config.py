@@ -423,14 +423,6 @@ _AGENT_SECTIONS = {
 }
 
 
-def config_value(config: RunConfig, path: str) -> Any:
-    """The setting at a dotted ``path`` (``"n_envs"``, ``"sac.batch_size"``)."""
-    value: Any = config
-    for part in path.split("."):
-        value = getattr(value, part)
-    return value
-
-
 def with_changes(config: RunConfig, changes: Mapping[str, Any]) -> RunConfig:
     """``config`` with each dotted path set to its new value (and so re-validated)."""
     return replace_paths(config, changes)

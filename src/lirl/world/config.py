@@ -41,6 +41,15 @@ def _require(condition: bool, message: str) -> None:
 _D = TypeVar("_D")
 
 
+def path_value(config: Any, path: str) -> Any:
+    """The field at a dotted ``path`` of a (nested) dataclass: ``"cell_size"``,
+    ``"lidar.max_range"``, ``"sac.batch_size"``; :func:`replace_paths` sets one."""
+    value = config
+    for part in path.split("."):
+        value = getattr(value, part)
+    return value
+
+
 def replace_paths(config: _D, changes: Mapping[str, Any]) -> _D:
     """``config`` (a frozen dataclass) with each ``"field"`` or ``"section.field"`` set,
     rebuilt through the dataclasses so every value is validated as if written in code."""

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from lirl.world.config import SECTIONS, EnvConfig, ObstacleChange, replace_paths
+from lirl.world.config import SECTIONS, EnvConfig, ObstacleChange, path_value, replace_paths
 
 TOP_LEVEL = ("cell_size", "map_seed", "start_pose", "max_map_cells")
 """Top-level fields an override may set; the map itself comes from ``--scenario`` or ``--map``,
@@ -89,19 +89,13 @@ def matching_preset(config: EnvConfig) -> str | None:
     """The first preset whose every value ``config`` already has, or None: what a user
     passes to run a policy in the world it was trained in."""
 
-    def value(key: str) -> Any:
-        owner: Any = config
-        for part in key.split("."):
-            owner = getattr(owner, part)
-        return owner
-
     def same(a: Any, b: Any) -> bool:
         if isinstance(a, float) or isinstance(b, float):
             return math.isclose(a, b, rel_tol=1e-9)
         return bool(a == b)
 
     for name, preset in PRESETS.items():
-        if all(same(value(key), wanted) for key, wanted in preset.values.items()):
+        if all(same(path_value(config, key), v) for key, v in preset.values.items()):
             return name
     return None
 
