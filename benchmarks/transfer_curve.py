@@ -39,12 +39,12 @@ def main(out: str, results: list[str]) -> None:
         episodes = json.loads(path.read_text())["episodes"]
         rows.append((step_of(path), [e["coverage"] for e in episodes]))
     rows.sort()
+    means = [sum(c) / len(c) for _, c in rows]
     figure, axes = plt.subplots(figsize=(6, 4), layout="constrained")
-    for step, coverages in rows:
+    for (step, coverages), mean in zip(rows, means, strict=True):
         axes.scatter([step / 1e6] * len(coverages), coverages, color="tab:blue", alpha=0.4, s=14)
         shown = ", ".join(f"{c:.1f}" for c in coverages)
-        print(f"{step:>9,d}  mean {sum(coverages) / len(coverages):5.1f} %  episodes {shown}")
-    means = [sum(c) / len(c) for _, c in rows]
+        print(f"{step:>9,d}  mean {mean:5.1f} %  episodes {shown}")
     axes.plot([s / 1e6 for s, _ in rows], means, color="tab:blue", marker="o", label="mean")
     axes.set_xlabel("rooms training steps (millions)")
     axes.set_ylabel("coverage at the episode's end (%)")

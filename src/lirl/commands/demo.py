@@ -169,8 +169,9 @@ def run(args: argparse.Namespace) -> int:
     from lirl.evaluation.report import plot_episode_curves, write_json
 
     where = "mapfile" if args.map is not None else args.scenario
-    learned, preset = (args.agent, args.preset) if args.agent else shipped_agent(where)
-    world = _world(args, learned, args.preset or preset)
+    learned, shipped_preset = (args.agent, None) if args.agent else shipped_agent(where)
+    preset = args.preset or shipped_preset
+    world = _world(args, learned, preset)
     contenders = {"planner": args.planner or best_controller_name(world)}
     if learned is not None:
         contenders["learned"] = learned
@@ -195,8 +196,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"no learned agent ships for {where} yet (see `lirl models`): the planner ran alone")
     else:
         print(_verdict(episodes))
-    if args.map is None and args.scenario != "room" and (args.preset or preset):
-        print(f"both ran with the {args.preset or preset} sensor preset (lirl eval --preset)")
+    if args.map is None and args.scenario != "room" and preset:
+        print(f"both ran with the {preset} sensor preset (lirl eval --preset)")
     print(f"paths, coverage.png and metrics.json in {args.out}")
     return 0
 
