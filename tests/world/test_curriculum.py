@@ -130,3 +130,11 @@ def test_env_draws_each_episode_from_the_current_stage(tmp_path: Path) -> None:
 def test_curriculum_env_follows_the_gymnasium_contract() -> None:
     stages = (Stage("rooms", rooms=RoomSpec(16.0, 24.0)),)
     check_env(CurriculumEnv(OFFICE, CurriculumConfig(stages)), skip_render_check=True)
+
+
+def test_a_scenario_stage_keeps_the_base_grid_and_sensor() -> None:
+    base = EnvConfig.for_scenario("warehouse", cell_size=0.125)
+    env = CurriculumEnv(base, CurriculumConfig((Stage("variants", scenario="warehouse"),)))
+    env.reset(seed=0)
+    drawn = env.env.config
+    assert drawn.cell_size == 0.125 and drawn.lidar == base.lidar and drawn.map_seed is None

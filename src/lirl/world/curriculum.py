@@ -286,6 +286,7 @@ class CurriculumEnv(gym.Env[Observation, NDArray[np.float32]]):
             config = dataclasses.replace(
                 EnvConfig.for_scenario(stage.scenario),
                 map_seed=None,
+                cell_size=self.base.cell_size,  # the grid the observation is read at
                 robot=self.base.robot,
                 lidar=self.base.lidar,
                 coverage=self.base.coverage,
