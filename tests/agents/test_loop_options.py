@@ -42,3 +42,28 @@ def test_sac_trains_with_mirrored_replay_on_a_room(tmp_path: Path) -> None:
     assert run.mirror is not None and run.state.step == 80
     assert run.agent.updates == 11  # one per 4 env steps, from the step that reaches 40
     assert np.isfinite(run.last_metrics["loss/critic"])
+
+
+def test_mean_action_envs_store_the_policys_mean_and_the_others_sample(tmp_path: Path) -> None:
+    # No update ever runs (the batch outgrows the replay), so the stored actions can be
+    # checked against the unchanged policy afterwards.
+    config = tiny(
+        "sac", n_envs=3, mean_action_envs=2, learning_starts=0, total_steps=30,
+        sac=SACConfig(batch_size=64, hidden=(16,)), eval_episodes=0,
+    )  # fmt: skip
+    run = train(config, tmp_path)
+    assert run.agent.updates == 0 and run.buffer is not None
+    buffer = run.buffer
+    steps = np.arange(int(buffer.filled[0]) - 1)  # the last slot's transition is pending
+    for env in range(3):
+        obs = {k: v[env, steps] for k, v in buffer.obs.items()}
+        mean = run.agent.act(obs if buffer.is_dict else obs[""], deterministic=True)
+        stored = buffer.action[env, steps]
+        assert np.allclose(stored, mean, atol=1e-5) == (env < 2)
+
+
+def test_mean_action_envs_must_fit_the_envs_and_an_off_policy_agent() -> None:
+    with pytest.raises(ValueError, match="mean_action_envs must be an integer from 0 to n_envs"):
+        tiny("sac", mean_action_envs=3)
+    with pytest.raises(ValueError, match="ppo learns from its own samples"):
+        tiny("ppo", mean_action_envs=1)

@@ -333,6 +333,10 @@ class RunConfig:
     # heads (the encoder and actor, the policy, stay), so a critic brought from another
     # world (init_from) learns this one before it steers the actor.
     critic_warmup: int = 0
+    # Off-policy agents: this many of the n_envs act with the policy's mean action (no
+    # exploration noise), so replay holds the states the deterministic policy reaches —
+    # its loops against a wall, which sampled actions escape — and the critic can price them.
+    mean_action_envs: int = 0
 
     def __post_init__(self) -> None:
         _require(
@@ -406,6 +410,17 @@ class RunConfig:
         _require(
             self.critic_warmup == 0 or self.agent == "sac",
             f"the critic warm-up holds a SAC actor: use it with sac, not {self.agent}",
+        )
+        _require(
+            isinstance(self.mean_action_envs, int)
+            and not isinstance(self.mean_action_envs, bool)
+            and 0 <= self.mean_action_envs <= self.n_envs,
+            f"mean_action_envs must be an integer from 0 to n_envs ({self.n_envs}): "
+            f"{self.mean_action_envs!r}",
+        )
+        _require(
+            self.mean_action_envs == 0 or self.agent != "ppo",
+            "mean-action envs feed an off-policy replay; ppo learns from its own samples only",
         )
         _require(
             self.warm_start is None or self.agent == "sac",

@@ -553,6 +553,9 @@ def _collect(
         action = state.rng.uniform(-1, 1, (cfg.n_envs, *space.shape)).astype(np.float32)
     else:
         action = run.agent.act(obs)
+        if cfg.mean_action_envs:
+            mean_rows = np.arange(cfg.n_envs) < cfg.mean_action_envs
+            action[mean_rows] = run.agent.act(_select(obs, mean_rows), deterministic=True)
     next_obs, reward, terminated, truncated, infos = envs.step(scale_action(action, space))
     done = np.logical_or(terminated, truncated)
     written = buffer.add(

@@ -43,6 +43,7 @@ FLAG_PATHS: dict[str, tuple[str, ...]] = {
     "--feature-dim": ("encoder.feature_dim",),
     "--init-from": ("init_from",),
     "--critic-warmup": ("critic_warmup",),
+    "--mean-action-envs": ("mean_action_envs",),
 }
 ENV_FLAGS = "--scenario/--map/--preset/--config/--coverage/--set"
 NEW_RUN_DEFAULTS: dict[str, Any] = {"eval_episodes": 1}  # one episode keeps evaluation cheap
@@ -112,6 +113,14 @@ def add_parser(subparsers: Any) -> None:
         help="sac: env steps after --learning-starts in which only the critic heads learn and "
         "the policy (encoder, actor) and α stay, so a critic from another world learns this "
         "one first (default 0)",
+    )
+    parser.add_argument(
+        "--mean-action-envs",
+        type=int,
+        metavar="K",
+        help="off-policy agents: K of the --envs act with the policy's mean action, so the "
+        "critic sees the deterministic policy's own states, such as its loops at a wall "
+        "(default 0)",
     )
     parser.add_argument(
         "--max-seconds",
