@@ -16,6 +16,8 @@ from lirl.agents.factory import make_agent
 from lirl.agents.initial_weights import load_initial_weights
 from lirl.agents.pretrained import load_pretrained, pretrained_run_config
 from lirl.agents.training import build_run, train
+from lirl.cli import build_parser
+from lirl.commands.train import build_config
 
 from .conftest import SMALL_ENCODER, tiny_map_run, walled_room
 
@@ -53,6 +55,25 @@ def test_weights_of_another_shape_are_refused_and_leave_no_run(tmp_path: Path) -
     assert not (tmp_path / "new").exists()
 
 
+def test_a_critic_of_another_function_is_refused_and_the_command_takes_the_sources(
+    tmp_path: Path,
+) -> None:
+    # LayerNorm without affine parameters: the same state dict in either critic, so only
+    # the saved setting tells them apart.
+    world = walled_room(tmp_path)
+    normed = tiny_map_run(world, total_steps=10)
+    normed = replace(normed, sac=replace(normed.sac, critic_layer_norm=True))
+    train(normed, tmp_path / "old")
+    plain = tiny_map_run(world, init_from=str(tmp_path / "old"))
+    with pytest.raises(CheckpointError, match="critic_layer_norm = True and this run has False"):
+        build_run(plain, tmp_path / "new")
+    assert not (tmp_path / "new").exists()
+    argv = ["train", "--map", str(world.map_path), "--meters-per-pixel", "0.075"]
+    config = build_config(build_parser().parse_args([*argv, "--init-from", str(tmp_path / "old")]))
+    assert config.sac.critic_layer_norm
+    assert not build_config(build_parser().parse_args(argv)).sac.critic_layer_norm
+
+
 def test_a_shipped_model_gives_its_encoder_and_actor() -> None:
     config = pretrained_run_config("sac-rooms")
     shipped = load_pretrained("sac-rooms")
@@ -60,7 +81,7 @@ def test_a_shipped_model_gives_its_encoder_and_actor() -> None:
     action_space = gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
     agent = make_agent(config, space, action_space)
     critic_before = {k: v.clone() for k, v in agent.critic.state_dict().items()}
-    load_initial_weights(agent, "sac", "pretrained:sac-rooms")
+    load_initial_weights(agent, replace(config, init_from="pretrained:sac-rooms"))
     assert _same_tensors(
         agent.policy_modules().state_dict(), shipped.agent.policy_modules().state_dict()
     )

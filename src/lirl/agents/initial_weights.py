@@ -12,7 +12,10 @@ replay), so what changes is only where the networks start:
   critic); the critics start fresh.
 
 The replay buffer, step counter and curriculum stage start fresh either way: they
-belong to the old run's worlds.
+belong to the old run's worlds. Settings that change what the weights compute but not
+their shapes (``SHAPELESS_SETTINGS``) must match the source's, or a critic loads into
+another function without a word: every fine-tune of the LayerNorm-critic rooms agent
+into a plain critic collapsed within 50k steps before this was checked.
 """
 
 from __future__ import annotations
@@ -21,17 +24,36 @@ from pathlib import Path
 from typing import Any
 
 from lirl.agents.checkpoint import load_checkpoint, refused_unless_it_fits, restore_from
+from lirl.agents.config import RunConfig, config_from_dict
 from lirl.agents.errors import CheckpointError
 from lirl.agents.pretrained import PREFIX, pretrained_policy
 from lirl.agents.sac import SAC
+from lirl.world.config import path_value
+
+# Run settings that change what saved weights compute without changing their shapes (the
+# LayerNorm of the critics has no parameters), so a state-dict load cannot tell them apart.
+SHAPELESS_SETTINGS = ("sac.critic_layer_norm",)
 
 
-def load_initial_weights(agent: Any, agent_name: str, source: str) -> None:
-    """Load ``source``'s weights into the fresh ``agent`` (a ``agent_name`` agent).
+def source_settings(source: str) -> dict[str, Any]:
+    """The ``SHAPELESS_SETTINGS`` of a checkpoint or run directory (none for a shipped
+    model: it holds no critic), for a new run to take over."""
+    if source.startswith(PREFIX):
+        return {}
+    checkpoint, state = _saved_state(source)
+    saved = _saved_config(checkpoint, state)
+    return {key: path_value(saved, key) for key in SHAPELESS_SETTINGS}
 
-    An agent of another kind, or networks of another shape (another encoder, another
-    observation), are refused in one line naming the source.
+
+def load_initial_weights(agent: Any, config: RunConfig) -> None:
+    """Load the weights of ``config.init_from`` into ``config``'s fresh ``agent``.
+
+    An agent of another kind, networks of another shape (another encoder, another
+    observation) or of another function (``SHAPELESS_SETTINGS``) are refused in one line
+    naming the source.
     """
+    agent_name, source = config.agent, config.init_from
+    assert source is not None
     if source.startswith(PREFIX):
         if not isinstance(agent, SAC):
             raise ValueError(
@@ -42,10 +64,16 @@ def load_initial_weights(agent: Any, agent_name: str, source: str) -> None:
         with refused_unless_it_fits(Path(source), f"the {saved_agent} policy"):
             agent.policy_modules().load_state_dict(policy)
         return
-    path = Path(source)
-    if not path.exists():
-        raise ValueError(f"init_from {source}: no such checkpoint or run directory")
-    checkpoint, state = restore_from(path, lambda p: load_checkpoint(p, with_buffer=False)[0])
+    checkpoint, state = _saved_state(source)
+    saved = _saved_config(checkpoint, state)
+    for key in SHAPELESS_SETTINGS:
+        theirs, ours = path_value(saved, key), path_value(config, key)
+        if theirs != ours:
+            raise CheckpointError(
+                f"init_from {source}: it was trained with {key} = {theirs} and this run has "
+                f"{ours}; the same weights would compute another function (lirl train "
+                "takes the source's value when --init-from is given)"
+            )
     saved_kind = state.get("agent_name")
     if saved_kind != agent_name:
         raise CheckpointError(
@@ -53,3 +81,15 @@ def load_initial_weights(agent: Any, agent_name: str, source: str) -> None:
         )
     with refused_unless_it_fits(checkpoint, f"the saved {saved_kind} state"):
         agent.load_state_dict(state["agent"])
+
+
+def _saved_state(source: str) -> tuple[Path, dict[str, Any]]:
+    path = Path(source)
+    if not path.exists():
+        raise ValueError(f"init_from {source}: no such checkpoint or run directory")
+    return restore_from(path, lambda p: load_checkpoint(p, with_buffer=False)[0])
+
+
+def _saved_config(checkpoint: Path, state: dict[str, Any]) -> RunConfig:
+    with refused_unless_it_fits(checkpoint, "the saved config"):
+        return config_from_dict(state["config"])

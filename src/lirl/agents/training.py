@@ -174,7 +174,7 @@ def build_run(
         check_new_run(out_dir, overwrite)
         parts = _parts(config)  # a config or env that fails to build leaves no directory
         if config.init_from is not None:  # and neither do weights that do not fit
-            load_initial_weights(parts.agent, config.agent, config.init_from)
+            load_initial_weights(parts.agent, config)
         lock = claim_run_dir(out_dir)
     try:
         if resume:

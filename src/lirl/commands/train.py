@@ -289,7 +289,13 @@ def build_config(args: argparse.Namespace) -> Any:
     # The agent and its LIRL parts in one change: an mb-i config with all parts on is invalid.
     typed.update(_part_settings(args, typed.get("agent", RunConfig().agent)))
     config = with_changes(RunConfig(), {**NEW_RUN_DEFAULTS, **typed})
-    return with_changes(config, _lever_settings(args, config))
+    config = with_changes(config, _lever_settings(args, config))
+    if config.init_from is not None and args.prior_data is None:
+        from lirl.agents.initial_weights import source_settings
+
+        # The networks' settings come with their weights (--prior-data sets its own).
+        config = with_changes(config, source_settings(config.init_from))
+    return config
 
 
 def _part_settings(args: argparse.Namespace, agent: str) -> dict[str, Any]:
