@@ -112,3 +112,25 @@ def test_the_critic_warm_up_is_for_sac_alone(tmp_path: Path) -> None:
     world = walled_room(tmp_path)
     with pytest.raises(ValueError, match="critic warm-up holds a SAC actor"):
         replace(tiny_map_run(world), agent="ddpg", critic_warmup=10)
+
+
+def test_initial_alpha_starts_a_shipped_policy_at_its_temperature_and_is_refused_elsewhere(
+    tmp_path: Path,
+) -> None:
+    # A shipped model holds no α, so a fine-tune of it starts at the default 0.2 unless
+    # told; a checkpoint brings its own α, and DDPG has none.
+    world = walled_room(tmp_path)
+    argv = ["train", "--map", str(world.map_path), "--meters-per-pixel", "0.075"]
+    config = build_config(build_parser().parse_args([*argv, "--initial-alpha", "0.02"]))
+    run = build_run(config, tmp_path / "fresh")
+    try:
+        assert float(run.agent.alpha) == pytest.approx(0.02)
+    finally:
+        run.release()
+    train(tiny_map_run(world, total_steps=10), tmp_path / "old")
+    checkpoint = [*argv, "--init-from", str(tmp_path / "old"), "--initial-alpha", "0.02"]
+    with pytest.raises(ValueError, match="brings its own α"):
+        build_config(build_parser().parse_args(checkpoint))
+    ddpg = [*argv, "--agent", "ddpg", "--initial-alpha", "0.02"]
+    with pytest.raises(ValueError, match="--agent ddpg has none"):
+        build_config(build_parser().parse_args(ddpg))

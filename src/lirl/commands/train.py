@@ -44,6 +44,7 @@ FLAG_PATHS: dict[str, tuple[str, ...]] = {
     "--init-from": ("init_from",),
     "--critic-warmup": ("critic_warmup",),
     "--mean-action-envs": ("mean_action_envs",),
+    "--initial-alpha": ("sac.initial_alpha",),
 }
 ENV_FLAGS = "--scenario/--map/--preset/--config/--coverage/--set"
 NEW_RUN_DEFAULTS: dict[str, Any] = {"eval_episodes": 1}  # one episode keeps evaluation cheap
@@ -121,6 +122,13 @@ def add_parser(subparsers: Any) -> None:
         help="off-policy agents: K of the --envs act with the policy's mean action, so the "
         "critic sees the deterministic policy's own states, such as its loops at a wall "
         "(default 0)",
+    )
+    parser.add_argument(
+        "--initial-alpha",
+        type=float,
+        metavar="ALPHA",
+        help="sac, lirl: the entropy temperature to start from (default 0.2); with "
+        "--init-from pretrained:NAME, whose model holds no α, give the one it trained to",
     )
     parser.add_argument(
         "--max-seconds",
@@ -290,12 +298,30 @@ def build_config(args: argparse.Namespace) -> Any:
     typed.update(_part_settings(args, typed.get("agent", RunConfig().agent)))
     config = with_changes(RunConfig(), {**NEW_RUN_DEFAULTS, **typed})
     config = with_changes(config, _lever_settings(args, config))
+    _check_initial_alpha(args, config)
     if config.init_from is not None and args.prior_data is None:
         from lirl.agents.initial_weights import source_settings
 
         # The networks' settings come with their weights (--prior-data sets its own).
         config = with_changes(config, source_settings(config.init_from))
     return config
+
+
+def _check_initial_alpha(args: argparse.Namespace, config: Any) -> None:
+    """``--initial-alpha`` only where it takes effect: a SAC agent whose α starts fresh."""
+    from lirl.agents.pretrained import PREFIX
+
+    if args.initial_alpha is None:
+        return
+    if config.agent not in ("sac", "lirl", "mb-i"):
+        raise ValueError(
+            f"--initial-alpha sets SAC's entropy temperature; --agent {config.agent} has none"
+        )
+    if config.init_from is not None and not config.init_from.startswith(PREFIX):
+        raise ValueError(
+            f"--initial-alpha: --init-from {config.init_from} brings its own α with the whole "
+            "agent; --initial-alpha goes with a fresh run or --init-from pretrained:NAME"
+        )
 
 
 def _part_settings(args: argparse.Namespace, agent: str) -> dict[str, Any]:
