@@ -311,7 +311,7 @@ def _check_initial_alpha(args: argparse.Namespace, config: Any) -> None:
     """``--initial-alpha`` only where it takes effect: a SAC agent whose α starts fresh."""
     from lirl.agents.pretrained import PREFIX
 
-    if args.initial_alpha is None:
+    if getattr(args, "initial_alpha", None) is None:  # lirl bench train has no such flag
         return
     if config.agent not in ("sac", "lirl", "mb-i"):
         raise ValueError(
