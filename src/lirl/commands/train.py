@@ -309,11 +309,12 @@ def build_config(args: argparse.Namespace) -> Any:
 
 def _check_initial_alpha(args: argparse.Namespace, config: Any) -> None:
     """``--initial-alpha`` only where it takes effect: a SAC agent whose α starts fresh."""
+    from lirl.agents.config import LIRL_AGENTS
     from lirl.agents.pretrained import PREFIX
 
     if getattr(args, "initial_alpha", None) is None:  # lirl bench train has no such flag
         return
-    if config.agent not in ("sac", "lirl", "mb-i"):
+    if config.agent not in ("sac", *LIRL_AGENTS):
         raise ValueError(
             f"--initial-alpha sets SAC's entropy temperature; --agent {config.agent} has none"
         )
