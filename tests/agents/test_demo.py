@@ -80,6 +80,11 @@ def test_the_office_demo_drives_the_rooms_agent_with_the_large_sensor(
     monkeypatch.setattr(pretrained, "available_models", lambda models_dir=None: {"sac-rooms": {}})
     assert demo.shipped_agent("office") == ("pretrained:sac-rooms", "rl-cpp-large")
     assert demo.shipped_agent("outdoor") == (None, None)
+    both = {"sac-rooms": {}, "sac-rooms-2272k": {}}
+    monkeypatch.setattr(pretrained, "available_models", lambda models_dir=None: both)
+    # the rooms agent that drives the office robot best, not the one best in rooms
+    assert demo.shipped_agent("office") == ("pretrained:sac-rooms-2272k", "rl-cpp-large")
+    assert demo.shipped_agent("room") == ("pretrained:sac-rooms", None)
     monkeypatch.setattr(
         pretrained,
         "available_models",

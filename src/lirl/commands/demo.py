@@ -22,18 +22,19 @@ from typing import Any
 from lirl.world.overrides import PRESETS
 
 LARGE = "rl-cpp-large"
-ROOMS_ON_A_SCENARIO = ("sac-rooms", LARGE)
+ROOMS_ON_A_SCENARIO = (("sac-rooms-2272k", LARGE), ("sac-rooms", LARGE))
 DEMO_MODELS: dict[str, tuple[tuple[str, str | None], ...]] = {
-    "office": (("lirl-office", None), ("sac-office", LARGE), ROOMS_ON_A_SCENARIO),
-    "warehouse": (("lirl-warehouse", None), ("sac-warehouse", LARGE), ROOMS_ON_A_SCENARIO),
+    "office": (("lirl-office", None), ("sac-office", LARGE), *ROOMS_ON_A_SCENARIO),
+    "warehouse": (("lirl-warehouse", None), ("sac-warehouse", LARGE), *ROOMS_ON_A_SCENARIO),
     "outdoor": (("lirl-outdoor", None), ("sac-outdoor", None)),
     "mapfile": (("lirl-rooms", None), ("sac-rooms", None)),
     "room": (("lirl-rooms", None), ("sac-rooms", None)),
 }
 """The shipped models the demo tries for each world, best first, each with the sensor
 preset it drives that world with: the scenario agents are the rooms agent fine-tuned
-with that sensor (outdoor is left out of the rooms agent's reach: it explored 7 % there,
-docs/training.md)."""
+with that sensor, then the rooms agents themselves, the one that drives the office robot
+best first (sac-rooms-2272k: 81.5 % of the office against sac-rooms' 65.9 %; outdoor is
+left out of their reach: they explored 7 % there, docs/training.md)."""
 
 TABLE = (
     ("coverage", "coverage %"),  # the harness reports coverage in per cent
