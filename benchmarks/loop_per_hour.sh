@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Coverage per hour of wall-clock for one training-loop setting (issue 20 §1).
+#
+# Trains SAC from scratch on the rooms curriculum (benchmarks/curricula/rl_cpp_rooms.toml,
+# rl-cpp robot) in slices of SLICE seconds (--max-seconds, then --resume), and after each
+# slice scores the newest checkpoint on the four held-out rl-cpp maps with the mean action
+# and with sampled actions (one episode each, seed 0, capped at EVAL_STEPS steps). Training
+# and evaluation alternate in this one process, so a run never competes with its own scoring.
+#
+#   benchmarks/loop_per_hour.sh ARM SEED TOTAL_SECONDS OUT_ROOT [lirl train options...]
+#   benchmarks/loop_per_hour.sh default 0 3600 runs/loop
+#   benchmarks/loop_per_hour.sh envs16 0 3600 runs/loop --envs 16 --update-every 16
+#   benchmarks/loop_per_hour.sh envs32c 0 3600 runs/loop --envs 32 --update-every 32 --compile
+#
+# Writes OUT_ROOT/ARM-sSEED/{run/,eval_<seconds>_{mean,sampled}.json,slices.csv}.
+set -euo pipefail
+arm=$1 seed=$2 total=$3 root=$4
+shift 4
+SLICE=${SLICE:-600}
+EVAL_STEPS=${EVAL_STEPS:-3000}
+MAPS=${MAPS:-../shared/maps/rl-cpp}
+out="$root/$arm-s$seed"
+mkdir -p "$out/held-out"
+for name in train_1_4 train_2_7 train_2_8 train_3_6; do
+    ln -sf "$(realpath "$MAPS/$name.png")" "$out/held-out/$name.png"
+done
+run="$out/run"
+done_s=0
+[[ -f "$out/slices.csv" ]] || echo "train_seconds,load1,finished_at" > "$out/slices.csv"
+while (( done_s < total )); do
+    done_s=$(( done_s + SLICE ))
+    if [[ -d "$run/checkpoints" ]]; then
+        lirl train --resume "$run" --max-seconds "$SLICE" --steps 100000000 --no-progress
+    else
+        lirl train --agent sac --map "$MAPS/train_2_8.png" --meters-per-pixel 0.0375 \
+            --preset rl-cpp --curriculum benchmarks/curricula/rl_cpp_rooms.toml \
+            --steps 100000000 --learning-starts 2000 --checkpoint-every 20000 \
+            --eval-every 100000000 --seed "$seed" --max-seconds "$SLICE" --out "$run" \
+            --no-progress "$@"
+    fi
+    echo "$done_s,$(cut -d' ' -f1 /proc/loadavg),$(date -Is)" >> "$out/slices.csv"
+    for mode in mean sampled; do
+        flag=(); [[ $mode == sampled ]] && flag=(--stochastic)
+        lirl eval --agent "$run" --maps "$out/held-out" --meters-per-pixel 0.0375 \
+            --preset rl-cpp --episodes 1 --seed 0 --max-steps "$EVAL_STEPS" --quiet \
+            "${flag[@]}" --json "$out/eval_${done_s}_${mode}.json"
+    done
+done
