@@ -13,8 +13,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from lirl.agents.config import DaggerConfig, RunConfig
-from lirl.agents.training import train
+from lirl.runs.config import DaggerConfig, RunConfig
+from lirl.runs.training_loop import train
 from lirl.world.curriculum import CurriculumConfig, Stage
 from lirl.world.rooms import RoomSpec
 

@@ -18,10 +18,11 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from lirl.agents.config import RunConfig, SACConfig
-from lirl.agents.controller import load_policy_controller
-from lirl.agents.evaluate import run_episodes
-from lirl.agents.training import train
+from lirl.learners.config import SACConfig
+from lirl.runs.config import RunConfig
+from lirl.runs.mean_return import run_episodes
+from lirl.runs.policy_controller import load_policy_controller
+from lirl.runs.training_loop import train
 
 
 def room(directory: Path) -> dict[str, object]:

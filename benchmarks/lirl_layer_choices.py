@@ -22,9 +22,9 @@ from collections.abc import Callable
 import torch
 from torch import nn
 
-from lirl.agents.config import EncoderConfig
-from lirl.agents.encoder import MapLidarEncoder, scale_maps
-from lirl.agents.world_model import MapLidarDecoder
+from lirl.learners.config import EncoderConfig
+from lirl.learners.lirl.lim_world_model import MapLidarDecoder
+from lirl.learners.observation_encoder import MapLidarEncoder, scale_maps
 
 
 def cpu_ms(fn: Callable[[], object], repeats: int) -> float:

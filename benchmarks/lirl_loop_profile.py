@@ -1,7 +1,7 @@
 """Where LIRL's time goes inside the real training loop, in CPU seconds (issue 8, "Speed").
 
-Runs the loop ``lirl bench train`` runs (:func:`lirl.agents.training.learn` on a
-:func:`~lirl.bench.train_speed.bench_config`) with the agent's parts wrapped by
+Runs the loop ``lirl bench train`` runs (:func:`lirl.runs.training_loop.learn` on a
+:func:`~lirl.speed.train_speed.bench_config`) with the agent's parts wrapped by
 timers, and prints each part's CPU milliseconds per update, inclusive (a part
 includes the parts it calls: the MSPL target is inside the SAC update, the
 world-model posterior inside every encoder pass). Unlike
@@ -27,12 +27,18 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from lirl.agents import encoder, imagination, memory, mspl, replay, sac, state_encoder, world_model
-from lirl.agents import lirl as lirl_agent
-from lirl.agents.lim_config import LIMConfig
-from lirl.agents.training import build_run, learn
-from lirl.bench.train_speed import bench_config, prefill
 from lirl.commands.train import add_run_arguments, build_config
+from lirl.learners import observation_encoder as encoder
+from lirl.learners import replay, sac
+from lirl.learners.lirl import agent as lirl_agent
+from lirl.learners.lirl import lim_imagination as imagination
+from lirl.learners.lirl import lim_world_model as world_model
+from lirl.learners.lirl import maer_memory as memory
+from lirl.learners.lirl import mspl, state_encoder
+from lirl.learners.lirl.config import LIMConfig
+from lirl.runs.run_build import build_run
+from lirl.runs.training_loop import learn
+from lirl.speed.train_speed import bench_config, prefill
 
 PARTS: list[tuple[Any, str, str]] = [
     (sac.SAC, "update", "SAC update (with the MSPL target inside)"),

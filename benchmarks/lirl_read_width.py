@@ -21,10 +21,10 @@ import torch
 from lirl_update_profile import observed_random_steps
 
 import lirl  # noqa: F401
-from lirl.agents.config import LirlConfig, SACConfig
-from lirl.agents.lim_config import LIMConfig
-from lirl.agents.lirl import LIRL
-from lirl.agents.world_model import WorldModel
+from lirl.learners.config import SACConfig
+from lirl.learners.lirl.agent import LIRL
+from lirl.learners.lirl.config import LIMConfig, LirlConfig
+from lirl.learners.lirl.lim_world_model import WorldModel
 
 
 def main() -> None:

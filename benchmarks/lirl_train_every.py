@@ -1,7 +1,7 @@
 """LIRL's training env steps/s beside SAC's, for several ``lim.train_every`` (issue 8, "Speed").
 
 Each run is ``lirl bench train --scenario office --learning-starts 300`` (the same
-:func:`lirl.bench.train_speed.run`, in this process), SAC and LIRL alternating so
+:func:`lirl.speed.train_speed.run`, in this process), SAC and LIRL alternating so
 every LIRL run sits between two SAC runs: on a shared, loaded machine only the
 ratio to the neighbours means something. Prints one JSON line per run, then per
 ``train_every`` the ratios LIRL / neighbouring SAC.
@@ -16,9 +16,9 @@ import json
 from dataclasses import replace
 from typing import Any
 
-from lirl.agents.lim_config import LIMConfig
-from lirl.bench.train_speed import run
 from lirl.commands.train import add_run_arguments, build_config
+from lirl.learners.lirl.config import LIMConfig
+from lirl.speed.train_speed import run
 
 
 def bench(agent: str, seconds: float, train_every: int | None) -> dict[str, Any]:

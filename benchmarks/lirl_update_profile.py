@@ -33,14 +33,14 @@ import torch
 from timing import median_seconds
 
 import lirl  # noqa: F401
-from lirl.agents.config import LirlConfig, SACConfig
-from lirl.agents.imagination import imagined_count, sac_policy
-from lirl.agents.lim_config import LIMConfig
-from lirl.agents.lirl import LIRL
-from lirl.agents.replay import ReplayBuffer, UniformSampler
-from lirl.agents.sac import SAC
-from lirl.agents.sac_targets import TargetInputs
-from lirl.agents.world_model import WorldModel
+from lirl.learners.config import SACConfig
+from lirl.learners.lirl.agent import LIRL
+from lirl.learners.lirl.config import LIMConfig, LirlConfig
+from lirl.learners.lirl.lim_imagination import imagined_count, sac_policy
+from lirl.learners.lirl.lim_world_model import WorldModel
+from lirl.learners.replay import ReplayBuffer, UniformSampler
+from lirl.learners.sac import SAC
+from lirl.learners.sac_targets import TargetInputs
 
 
 def main() -> None:

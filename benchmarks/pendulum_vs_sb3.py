@@ -72,9 +72,10 @@ def run_sb3(algo: str, steps: int, seed: int) -> tuple[float, float]:
 
 
 def run_ours(algo: str, steps: int, seed: int) -> tuple[float, float]:
-    from lirl.agents.config import PPOConfig, RunConfig, SACConfig
-    from lirl.agents.controller import PolicyController
-    from lirl.agents.training import train
+    from lirl.learners.config import PPOConfig, SACConfig
+    from lirl.runs.config import RunConfig
+    from lirl.runs.policy_controller import PolicyController
+    from lirl.runs.training_loop import train
 
     if algo == "sac":
         config = RunConfig(

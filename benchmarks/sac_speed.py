@@ -28,10 +28,10 @@ import numpy as np
 import torch
 
 import lirl  # noqa: F401
-from lirl.agents.config import EncoderConfig, SACConfig
-from lirl.agents.encoder import make_encoder
-from lirl.agents.replay import ReplayBuffer, UniformSampler
-from lirl.agents.sac import SAC
+from lirl.learners.config import EncoderConfig, SACConfig
+from lirl.learners.observation_encoder import make_encoder
+from lirl.learners.replay import ReplayBuffer, UniformSampler
+from lirl.learners.sac import SAC
 
 
 def rss_bytes() -> int:
@@ -142,8 +142,8 @@ def training_steps_per_s(
     """Both libraries' own training loops on lirl/Office-v0, one env, same encoder and batch."""
     import tempfile
 
-    from lirl.agents.config import RunConfig
-    from lirl.agents.training import train
+    from lirl.runs.config import RunConfig
+    from lirl.runs.training_loop import train
 
     warmup = batch
 

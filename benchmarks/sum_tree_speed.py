@@ -2,7 +2,7 @@
 
 Printed, each the median over ``--repeats`` timed calls after a warm-up:
 
-* the sum-tree descent alone: 256 masses → 256 leaves (:func:`lirl.agents.sum_tree.find`);
+* the sum-tree descent alone: 256 masses → 256 leaves (:func:`lirl.learners.lirl.sum_tree.find`);
 * :meth:`PrioritizedReplay.indices`: the mixed P(i) draw of 256 (env, slot) pairs
   (binomial split, the descents, the uniform rejection part);
 * recording one env step's priorities (:meth:`PrioritizedReplay.record`, 2 envs).
@@ -18,10 +18,10 @@ import gymnasium as gym
 import numpy as np
 from timing import median_seconds
 
-from lirl.agents.config import LirlConfig
-from lirl.agents.maer import PrioritizedReplay
-from lirl.agents.replay import ReplayBuffer
-from lirl.agents.sum_tree import find
+from lirl.learners.lirl.config import LirlConfig
+from lirl.learners.lirl.maer_priorities import PrioritizedReplay
+from lirl.learners.lirl.sum_tree import find
+from lirl.learners.replay import ReplayBuffer
 
 
 def main() -> None:

@@ -28,7 +28,7 @@ import argparse
 import numpy as np
 from scipy import ndimage
 
-from lirl.evaluation.controllers import make_controller
+from lirl.runs.agent_lookup import make_controller
 from lirl.world.env import CoverageEnv
 from lirl.world.overrides import build_env_config
 

@@ -30,13 +30,13 @@ import torch
 from timing import median_seconds
 
 import lirl  # noqa: F401
-from lirl.agents.imagination import Imagination, imagined_count, sac_policy
-from lirl.agents.lim_config import LIMConfig
-from lirl.agents.random_replay import record_random_steps
-from lirl.agents.replay import SequenceBatch, SequenceSampler, UniformSampler
-from lirl.agents.sac import SAC
-from lirl.agents.world_model import WorldModel
 from lirl.evaluation.report import save_figure
+from lirl.learners.lirl.config import LIMConfig
+from lirl.learners.lirl.lim_imagination import Imagination, imagined_count, sac_policy
+from lirl.learners.lirl.lim_world_model import WorldModel
+from lirl.learners.random_steps import record_random_steps
+from lirl.learners.replay import SequenceBatch, SequenceSampler, UniformSampler
+from lirl.learners.sac import SAC
 
 CPU = torch.device("cpu")
 

@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 import torch
 
-from lirl.agents.config import EncoderConfig, RunConfig, SACConfig
-from lirl.agents.replay import Batch
+from lirl.learners.config import EncoderConfig, SACConfig
+from lirl.learners.replay import Batch
+from lirl.runs.config import RunConfig
 from lirl.world.config import EnvConfig
 
 MAP_SPACE = gym.spaces.Dict(

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
-import lirl.agents.training as training
-from lirl.agents.checkpoint import list_checkpoints, load_checkpoint
-from lirl.agents.controller import load_policy_controller
-from lirl.agents.training import train
+import lirl.runs.training_loop as training
+from lirl.runs.checkpoint import list_checkpoints, load_checkpoint
+from lirl.runs.policy_controller import load_policy_controller
+from lirl.runs.training_loop import train
 
 from .conftest import tiny_map_run, walled_room
 

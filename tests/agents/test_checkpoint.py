@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import torch
 
-from lirl.agents.checkpoint import (
+from lirl.runs.checkpoint import (
     latest_checkpoint,
     list_checkpoints,
     load_checkpoint,
@@ -21,7 +21,7 @@ from lirl.agents.checkpoint import (
     restore_newest,
     save_checkpoint,
 )
-from lirl.agents.errors import CheckpointError
+from lirl.runs.errors import CheckpointError
 
 
 def write(run: Path, step: int) -> Path:

@@ -8,10 +8,12 @@ from pathlib import Path
 
 import pytest
 
-from lirl.agents.checkpoint import latest_checkpoint, load_checkpoint
-from lirl.agents.config import EncoderConfig, RunConfig, SACConfig, config_from_dict
-from lirl.agents.training import build_run, train
 from lirl.cli import main
+from lirl.learners.config import EncoderConfig, SACConfig
+from lirl.runs.checkpoint import latest_checkpoint, load_checkpoint
+from lirl.runs.config import RunConfig, config_from_dict
+from lirl.runs.run_build import build_run
+from lirl.runs.training_loop import train
 from lirl.world.curriculum import CurriculumConfig, Stage
 from lirl.world.rooms import RoomSpec
 

@@ -8,15 +8,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lirl.agents.checkpoint import latest_checkpoint, load_checkpoint
-from lirl.agents.config import DaggerConfig, SACConfig
-from lirl.agents.dagger import run_dagger
-from lirl.agents.prior_data import label_episode
-from lirl.agents.replay import ReplayBuffer
-from lirl.agents.sac import SAC
-from lirl.agents.training import train
 from lirl.cli import main
-from lirl.evaluation import controllers
+from lirl.learners.config import SACConfig
+from lirl.learners.replay import ReplayBuffer
+from lirl.learners.sac import SAC
+from lirl.planners import registry
+from lirl.runs.checkpoint import latest_checkpoint, load_checkpoint
+from lirl.runs.config import DaggerConfig
+from lirl.runs.dagger import run_dagger
+from lirl.runs.prior_data import label_episode
+from lirl.runs.training_loop import train
 from lirl.world.env import CoverageEnv
 
 from .conftest import SMALL_ENCODER, tiny_map_run, walled_room
@@ -56,7 +57,7 @@ def test_the_learner_drives_but_every_state_gets_the_expert_label(tmp_path: Path
 
 
 def test_the_actor_is_fitted_to_the_labels(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setitem(controllers.PLANNERS, "constant", lambda seed: ConstantExpert())
+    monkeypatch.setitem(registry.PLANNERS, "constant", lambda seed: ConstantExpert())
     env = CoverageEnv(walled_room(tmp_path))
     agent = _agent(env)
     reports: list[dict[str, float]] = []

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 import torch
 
-from lirl.agents.config import DDPGConfig, PPOConfig
-from lirl.agents.ddpg import DDPG
-from lirl.agents.ppo import PPO, RolloutBatch, gae
+from lirl.learners.config import DDPGConfig, PPOConfig
+from lirl.learners.ddpg import DDPG
+from lirl.learners.ppo import PPO, RolloutBatch, gae
 
 from .conftest import flat_batch
 

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from lirl.agents import pretrained
-from lirl.agents.training import train
 from lirl.cli import main
+from lirl.runs import pretrained
+from lirl.runs.training_loop import train
 from lirl.world.grid import read_map_file
 
 from .conftest import tiny_map_run, walled_room

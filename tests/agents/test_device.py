@@ -9,11 +9,13 @@ import numpy as np
 import pytest
 import torch
 
-from lirl.agents.checkpoint import load_checkpoint, resolve_checkpoint
-from lirl.agents.controller import load_agent
-from lirl.agents.device import resolve_device
-from lirl.agents.training import build_run, save, train
 from lirl.cli import main
+from lirl.runs.checkpoint import load_checkpoint, resolve_checkpoint
+from lirl.runs.device import resolve_device
+from lirl.runs.policy_controller import load_agent
+from lirl.runs.run_build import build_run
+from lirl.runs.run_state import save
+from lirl.runs.training_loop import train
 
 from .test_training import FAKE, tiny
 

@@ -10,18 +10,18 @@ import numpy as np
 import pytest
 import torch
 
-from lirl.agents.config import EncoderConfig, SACConfig
-from lirl.agents.imagination import (
+from lirl.learners.config import EncoderConfig, SACConfig
+from lirl.learners.lirl.config import LIMConfig
+from lirl.learners.lirl.lim_imagination import (
     Imagination,
     imagined_count,
     is_imagined,
     mix_batches,
     sac_policy,
 )
-from lirl.agents.lim_config import LIMConfig
-from lirl.agents.replay import Batch
-from lirl.agents.sac import SAC
-from lirl.agents.world_model import IMAGINED, WorldModel
+from lirl.learners.lirl.lim_world_model import IMAGINED, WorldModel
+from lirl.learners.replay import Batch
+from lirl.learners.sac import SAC
 
 from .conftest import MAP_SPACE
 

@@ -11,13 +11,14 @@ import numpy as np
 import pytest
 import torch
 
-from lirl.agents.errors import CheckpointError
-from lirl.agents.factory import make_agent
-from lirl.agents.initial_weights import load_initial_weights
-from lirl.agents.pretrained import load_pretrained, pretrained_run_config
-from lirl.agents.training import build_run, train
 from lirl.cli import build_parser
 from lirl.commands.train import build_config
+from lirl.runs.errors import CheckpointError
+from lirl.runs.factory import make_agent
+from lirl.runs.initial_weights import load_initial_weights
+from lirl.runs.pretrained import load_pretrained, pretrained_run_config
+from lirl.runs.run_build import build_run
+from lirl.runs.training_loop import train
 
 from .conftest import SMALL_ENCODER, tiny_map_run, walled_room
 

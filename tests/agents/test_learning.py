@@ -8,9 +8,10 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from lirl.agents.config import EncoderConfig, RunConfig, SACConfig
-from lirl.agents.controller import load_policy_controller
-from lirl.agents.evaluate import run_episodes
+from lirl.learners.config import EncoderConfig, SACConfig
+from lirl.runs.config import RunConfig
+from lirl.runs.mean_return import run_episodes
+from lirl.runs.policy_controller import load_policy_controller
 
 
 def empty_room(directory: Path) -> dict[str, object]:
@@ -38,7 +39,7 @@ class RandomController:
 
 @pytest.mark.slow
 def test_short_sac_run_beats_the_random_policy_on_coverage(tmp_path: Path) -> None:
-    from lirl.agents.training import train
+    from lirl.runs.training_loop import train
 
     env_kwargs = empty_room(tmp_path)
     config = RunConfig(
@@ -64,8 +65,8 @@ def test_periodic_evaluation_reports_the_paper_metrics(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """On a coverage world the loop scores its policy through the evaluation harness."""
-    from lirl.agents import training
-    from lirl.agents.run_log import RunLog
+    from lirl.runs import training_loop as training
+    from lirl.runs.run_log import RunLog
 
     logged: dict[str, float] = {}
 
@@ -90,8 +91,8 @@ def test_periodic_evaluation_reports_the_paper_metrics(
 def test_render_draws_a_checkpoint_episode(tmp_path: Path) -> None:
     from PIL import Image
 
-    from lirl.agents.training import train
     from lirl.cli import main
+    from lirl.runs.training_loop import train
 
     config = RunConfig(
         agent="sac", env_id="lirl/MapFile-v0", env_kwargs=empty_room(tmp_path), total_steps=20,

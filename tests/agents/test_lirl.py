@@ -9,17 +9,19 @@ import numpy as np
 import pytest
 import torch
 
-from lirl.agents.config import EncoderConfig, LirlConfig, RunConfig, SACConfig
-from lirl.agents.controller import load_policy_controller
-from lirl.agents.encoder import MapLidarEncoder, scale_maps
-from lirl.agents.lim_config import LIMConfig
-from lirl.agents.lirl import LIRL
-from lirl.agents.replay import ReplayBuffer, UniformSampler
-from lirl.agents.sac import SAC
-from lirl.agents.training import build_run, train
-from lirl.agents.world_model import WorldModel
 from lirl.cli import main
 from lirl.commands.train import lirl_config
+from lirl.learners.config import EncoderConfig, SACConfig
+from lirl.learners.lirl.agent import LIRL
+from lirl.learners.lirl.config import LIMConfig, LirlConfig
+from lirl.learners.lirl.lim_world_model import WorldModel
+from lirl.learners.observation_encoder import MapLidarEncoder, scale_maps
+from lirl.learners.replay import ReplayBuffer, UniformSampler
+from lirl.learners.sac import SAC
+from lirl.runs.config import RunConfig
+from lirl.runs.policy_controller import load_policy_controller
+from lirl.runs.run_build import build_run
+from lirl.runs.training_loop import train
 
 from .conftest import MAP_SPACE, FakeCoverageEnv
 from .test_replay import obs_at
@@ -279,8 +281,8 @@ def test_a_resume_refuses_a_component_flag_that_would_change_the_saved_agent(
 
 
 def test_a_lirl_run_stores_its_world_model_settings_and_an_older_run_keeps_its_schedule() -> None:
-    from lirl.agents.config import config_from_dict, config_to_dict
-    from lirl.agents.lim_config import LIMConfig
+    from lirl.learners.lirl.config import LIMConfig
+    from lirl.runs.config import config_from_dict, config_to_dict
 
     config = RunConfig(agent="lirl")
     assert config.lim == LIMConfig()  # saved in full, not as "the defaults of the day"

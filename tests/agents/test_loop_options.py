@@ -7,8 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lirl.agents.config import EncoderConfig, RunConfig, SACConfig
-from lirl.agents.training import build_run, train
+from lirl.learners.config import EncoderConfig, SACConfig
+from lirl.runs.config import RunConfig
+from lirl.runs.run_build import build_run
+from lirl.runs.training_loop import train
 
 from .test_learning import empty_room
 from .test_training import tiny

@@ -8,11 +8,17 @@ import pytest
 import torch
 from scipy.stats import chisquare
 
-from lirl.agents.config import LirlConfig
-from lirl.agents.maer import PrioritizedReplay, info_values
-from lirl.agents.memory import AttentionMemory, MemoryBank, MemoryWriter, attend, entry_size
-from lirl.agents.replay import ReplayBuffer
-from lirl.agents.sum_tree import find, rebuild, reference_find, set_leaves, tree_leaves
+from lirl.learners.lirl.config import LirlConfig
+from lirl.learners.lirl.maer_memory import (
+    AttentionMemory,
+    MemoryBank,
+    MemoryWriter,
+    attend,
+    entry_size,
+)
+from lirl.learners.lirl.maer_priorities import PrioritizedReplay, info_values
+from lirl.learners.lirl.sum_tree import find, rebuild, reference_find, set_leaves, tree_leaves
+from lirl.learners.replay import ReplayBuffer
 
 from .conftest import MAP_SPACE
 

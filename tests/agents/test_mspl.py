@@ -7,12 +7,13 @@ import numpy as np
 import pytest
 import torch
 
-from lirl.agents.config import LirlConfig, SACConfig
-from lirl.agents.mspl import AdaptiveNStep, n_step_returns, select_n
-from lirl.agents.replay import ReplayBuffer
-from lirl.agents.sac import SAC
-from lirl.agents.sac_targets import TargetInputs, value_target
-from lirl.agents.windows import gather_window, window_lengths
+from lirl.learners.config import SACConfig
+from lirl.learners.lirl.config import LirlConfig
+from lirl.learners.lirl.mspl import AdaptiveNStep, n_step_returns, select_n
+from lirl.learners.replay import ReplayBuffer
+from lirl.learners.replay_windows import gather_window, window_lengths
+from lirl.learners.sac import SAC
+from lirl.learners.sac_targets import TargetInputs, value_target
 
 BOX = gym.spaces.Box(-100, 100, (1,), np.float32)
 GAMMA = 0.9

@@ -9,14 +9,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lirl.agents.config import RunConfig
-from lirl.agents.controller import load_policy_controller
-from lirl.agents.pretrained import available_models, export_policy, load_pretrained
-from lirl.agents.training import train
 from lirl.cli import main
-from lirl.evaluation.controllers import make_controller
+from lirl.runs.agent_lookup import make_controller
+from lirl.runs.config import RunConfig
+from lirl.runs.policy_controller import load_policy_controller
+from lirl.runs.pretrained import available_models, export_policy, load_pretrained
+from lirl.runs.training_loop import train
 from lirl.world.config import EnvConfig
 from lirl.world.env import CoverageEnv
+from lirl.world.scenarios import scenario_config
 
 from .conftest import tiny_map_run, walled_room
 
@@ -58,12 +59,12 @@ def test_a_policy_refuses_an_env_with_other_observations(
     exported: tuple[Path, Path, EnvConfig],
 ) -> None:
     _, models, _ = exported
-    office = CoverageEnv(EnvConfig.for_scenario("office"))
+    office = CoverageEnv(scenario_config("office"))
     office.reset(seed=0)
     controller = load_pretrained("sac-room", models)
     controller.observation_space = office.observation_space  # same: accepted
     controller.reset(office)
-    other = EnvConfig.for_scenario("office")
+    other = scenario_config("office")
     other = EnvConfig.from_dict(
         {**other.to_dict(), "lidar": {**other.to_dict()["lidar"], "observed_beams": 16}}
     )
@@ -72,7 +73,7 @@ def test_a_policy_refuses_an_env_with_other_observations(
 
 
 def test_a_refused_env_names_the_preset_the_policy_was_trained_with(tmp_path: Path) -> None:
-    from lirl.agents.controller import training_world
+    from lirl.runs.policy_controller import training_world
     from lirl.world.overrides import build_env_config
 
     room_file = walled_room(tmp_path).map_path
@@ -87,7 +88,7 @@ def test_a_refused_env_names_the_preset_the_policy_was_trained_with(tmp_path: Pa
     rooms = build_env_config(map_path=room_file, meters_per_pixel=0.0375, preset="rl-cpp")
     rooms_run = replace(config, env_kwargs={"config": rooms.to_dict()})
     assert training_world(rooms_run).endswith("--preset rl-cpp")
-    plain = replace(config, env_kwargs={"config": EnvConfig.for_scenario("office").to_dict()})
+    plain = replace(config, env_kwargs={"config": scenario_config("office").to_dict()})
     assert "--preset" not in training_world(plain)
 
 

@@ -9,12 +9,13 @@ import numpy as np
 import pytest
 import torch
 
-from lirl.agents.config import PriorDataConfig, SACConfig
-from lirl.agents.prior_data import PriorMixSampler, record_planner
-from lirl.agents.replay import ReplayBuffer, UniformSampler, concat_batches
-from lirl.agents.sac import SAC
-from lirl.agents.training import train
 from lirl.cli import main
+from lirl.learners.config import SACConfig
+from lirl.learners.replay import ReplayBuffer, UniformSampler, concat_batches
+from lirl.learners.sac import SAC
+from lirl.runs.config import PriorDataConfig
+from lirl.runs.prior_data import PriorMixSampler, record_planner
+from lirl.runs.training_loop import train
 from lirl.world.env import CoverageEnv
 
 from .conftest import tiny_map_run, walled_room

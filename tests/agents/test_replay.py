@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from lirl.agents.replay import ReplayBuffer, SequenceSampler, UniformSampler
+from lirl.learners.replay import ReplayBuffer, SequenceSampler, UniformSampler
 
 from .conftest import MAP_SPACE
 

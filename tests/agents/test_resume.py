@@ -16,11 +16,13 @@ import numpy as np
 import pytest
 import torch
 
-from lirl.agents.checkpoint import list_checkpoints, load_checkpoint, save_checkpoint
-from lirl.agents.controller import load_agent
-from lirl.agents.errors import ResumeConflictError, RunDirError
-from lirl.agents.run_log import EpisodeCsv
-from lirl.agents.training import build_run, train
+from lirl.runs.checkpoint import list_checkpoints, load_checkpoint, save_checkpoint
+from lirl.runs.errors import ResumeConflictError, RunDirError
+from lirl.runs.policy_controller import load_agent
+from lirl.runs.run_build import build_run
+from lirl.runs.run_log import EpisodeCsv
+from lirl.runs.training_loop import train
+from lirl.world.scenarios import scenario_config
 
 from .test_training import tiny
 
@@ -101,10 +103,9 @@ def test_a_coverage_config_read_back_from_config_json_differs_in_nothing() -> No
     """The env's tuples come back from JSON as lists; a resume must not call that a change."""
     import json
 
-    from lirl.agents.config import config_differences, config_from_dict, config_to_dict
-    from lirl.world.config import EnvConfig
+    from lirl.runs.config import config_differences, config_from_dict, config_to_dict
 
-    world = EnvConfig.for_scenario("office").to_dict()
+    world = scenario_config("office").to_dict()
     config = replace(tiny("sac"), env_id="lirl/Coverage-v0", env_kwargs={"config": world})
     reread = config_from_dict(json.loads(json.dumps(config_to_dict(config))))
     assert reread.env_kwargs != config.env_kwargs  # () became []

@@ -11,12 +11,12 @@ import pytest
 import torch
 from torch import nn
 
-from lirl.agents.config import EncoderConfig, SACConfig
-from lirl.agents.encoder import MapLidarEncoder
-from lirl.agents.errors import DivergenceError
-from lirl.agents.networks import polyak_update, squashed_gaussian_log_prob
-from lirl.agents.sac import SAC
-from lirl.agents.sac_targets import TargetInputs, paper_target, twin_q_target, value_target
+from lirl.learners.config import EncoderConfig, SACConfig
+from lirl.learners.divergence import DivergenceError
+from lirl.learners.networks import polyak_update, squashed_gaussian_log_prob
+from lirl.learners.observation_encoder import MapLidarEncoder
+from lirl.learners.sac import SAC
+from lirl.learners.sac_targets import TargetInputs, paper_target, twin_q_target, value_target
 
 from .conftest import flat_batch
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lirl.agents.pretrained import MODELS_DIR, available_models, load_pretrained
+from lirl.runs.pretrained import MODELS_DIR, available_models, load_pretrained
 
 SHIPPED = sorted(available_models())
 

@@ -6,9 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from lirl.agents.training import train
 from lirl.cli import main
 from lirl.evaluation.harness import run_episode
+from lirl.runs.agent_lookup import make_controller
+from lirl.runs.training_loop import train
 
 from .conftest import tiny_map_run, walled_room
 
@@ -21,7 +22,9 @@ def test_a_stochastic_episode_repeats_per_seed_and_differs_from_the_mean_policy(
     train(tiny_map_run(world, total_steps=10), run)
 
     def path_length(seed: int, stochastic: bool) -> float:
-        episode = run_episode(str(run), world, seed, max_steps=40, stochastic=stochastic)
+        episode = run_episode(
+            make_controller(str(run), seed, stochastic), world, seed, max_steps=40
+        )
         return float(episode["path_length_m"])
 
     sampled = path_length(0, stochastic=True)

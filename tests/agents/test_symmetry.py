@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 import torch
 
-from lirl.agents.replay import ReplayBuffer, UniformSampler
-from lirl.agents.symmetry import Mirror, MirrorSampler, lidar_mirror_index
+from lirl.learners.mirror_symmetry import Mirror, MirrorSampler, lidar_mirror_index
+from lirl.learners.replay import ReplayBuffer, UniformSampler
 from lirl.world.config import EnvConfig, LidarConfig
 from lirl.world.env import CoverageEnv
+from lirl.world.scenarios import scenario_config
 
 
 def room_with_furniture() -> np.ndarray:
@@ -71,22 +72,22 @@ def test_stepping_the_mirrored_world_with_negated_turn_gives_the_mirrored_observ
 
 
 def test_the_lidar_mirror_is_an_involution_and_fixes_the_heading_beam() -> None:
-    full = lidar_mirror_index(EnvConfig.for_scenario("office"))
+    full = lidar_mirror_index(scenario_config("office"))
     assert full[0] == 0 and np.array_equal(full[full], np.arange(len(full)))
-    partial = EnvConfig.for_scenario(
+    partial = scenario_config(
         "office", lidar=LidarConfig(beams=9, observed_beams=9, field_of_view=math.pi)
     )
     assert np.array_equal(lidar_mirror_index(partial), np.arange(9)[::-1])
     with pytest.raises(ValueError, match="every lidar beam observed"):
         lidar_mirror_index(
-            EnvConfig.for_scenario(
+            scenario_config(
                 "office", lidar=LidarConfig(beams=32, observed_beams=8, field_of_view=math.pi)
             )
         )
 
 
 def test_mirror_sampler_mirrors_about_half_of_a_batch_and_negates_turn_only() -> None:
-    env = CoverageEnv(EnvConfig.for_scenario("office"))
+    env = CoverageEnv(scenario_config("office"))
     buffer = ReplayBuffer(env.observation_space, 2, 64, 1)
     rng = np.random.default_rng(0)
     obs, _ = env.reset(seed=0)

@@ -14,10 +14,12 @@ import numpy as np
 import pytest
 import torch
 
-from lirl.agents.checkpoint import list_checkpoints, load_checkpoint
-from lirl.agents.config import PPOConfig, RunConfig, SACConfig
-from lirl.agents.controller import load_policy_controller
-from lirl.agents.training import build_run, train
+from lirl.learners.config import PPOConfig, SACConfig
+from lirl.runs.checkpoint import list_checkpoints, load_checkpoint
+from lirl.runs.config import RunConfig
+from lirl.runs.policy_controller import load_policy_controller
+from lirl.runs.run_build import build_run
+from lirl.runs.training_loop import train
 
 from .conftest import FakeCoverageEnv
 
@@ -83,7 +85,7 @@ def test_resume_restores_step_buffer_networks_and_rng_streams(tmp_path: Path) ->
 def test_sigkill_during_training_resumes_from_the_last_good_checkpoint(tmp_path: Path) -> None:
     script = (
         "import sys; from pathlib import Path; import torch; torch.set_num_threads(1)\n"
-        "from tests.agents.test_training import tiny; from lirl.agents.training import train\n"
+        "from tests.agents.test_training import tiny; from lirl.runs.training_loop import train\n"
         "train(tiny('sac', total_steps=100000, checkpoint_every=40), Path(sys.argv[1]))\n"
     )
     root = Path(__file__).resolve().parents[2]
@@ -105,8 +107,8 @@ def test_sigkill_during_training_resumes_from_the_last_good_checkpoint(tmp_path:
 def test_a_diverging_run_stops_naming_its_last_good_checkpoint(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from lirl.agents.errors import DivergenceError
-    from lirl.agents.sac import SAC
+    from lirl.learners.divergence import DivergenceError
+    from lirl.learners.sac import SAC
 
     update = SAC.update
 

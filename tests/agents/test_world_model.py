@@ -11,10 +11,10 @@ import pytest
 import torch
 
 import lirl  # noqa: F401
-from lirl.agents.lim_config import LIMConfig
-from lirl.agents.random_replay import record_random_steps
-from lirl.agents.replay import ReplayBuffer, SequenceBatch, SequenceSampler
-from lirl.agents.world_model import IMAGINED, MapLidarDecoder, WorldModel
+from lirl.learners.lirl.config import LIMConfig
+from lirl.learners.lirl.lim_world_model import IMAGINED, MapLidarDecoder, WorldModel
+from lirl.learners.random_steps import record_random_steps
+from lirl.learners.replay import ReplayBuffer, SequenceBatch, SequenceSampler
 
 from .conftest import MAP_SPACE
 

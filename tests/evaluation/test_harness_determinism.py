@@ -7,7 +7,7 @@ import math
 
 from lirl.evaluation import report
 from lirl.evaluation.harness import EvalConfig, evaluate
-from lirl.world.config import EnvConfig
+from lirl.world.scenarios import scenario_config
 
 
 def _numbers(result: dict) -> list:
@@ -18,7 +18,7 @@ def _numbers(result: dict) -> list:
 
 
 def test_same_seeds_same_numbers_serial_and_parallel(tmp_path) -> None:
-    env = EnvConfig.for_scenario("office")
+    env = scenario_config("office")
     base = dict(agent="spiral-stc", env=env, episodes=2, seed=3, max_steps=120)
     serial = evaluate(EvalConfig(**base, workers=1), progress=False)
     again = evaluate(EvalConfig(**base, workers=1), progress=False)

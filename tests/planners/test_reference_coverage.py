@@ -23,7 +23,7 @@ from lirl.world.env import CoverageEnv
 
 
 class OracleGrid:
-    """The slice of :class:`lirl.planners.cell_grid.CellGrid` BA* uses, answered from the truth."""
+    """The slice of :class:`~lirl.planners.coverage_cells.CellGrid` BA* uses, from the truth."""
 
     def __init__(self, free: np.ndarray) -> None:
         self.free = free

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from grid_reference import bfs_distance, flood_fill, random_rooms
 
-from lirl.planners.spiral_stc_grid import SpiralSTC
+from lirl.planners.spiral_stc import SpiralSTC
 
 
 def run_stc(free: np.ndarray, start: tuple[int, int]) -> tuple[list[tuple[int, int]], int]:

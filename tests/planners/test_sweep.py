@@ -8,6 +8,7 @@ from grid_reference import bfs_distance, flood_fill
 
 from lirl.planners.known_map import disk_offsets
 from lirl.planners.sweep import Phases, nearest_paint_spot
+from lirl.world.scenarios import scenario_config
 
 
 def brute_force_spot_distance(
@@ -116,10 +117,9 @@ def test_the_sweep_counts_only_cells_the_world_can_count() -> None:
     a cell beyond it is never painted, and chasing such cells along every wall stalled runs."""
     from lirl.planners.known_map import KnownMap
     from lirl.planners.sweep import PaintSweep
-    from lirl.world.config import EnvConfig
     from lirl.world.env import CoverageEnv
 
-    env = CoverageEnv(EnvConfig.for_scenario("office", map_seed=0))
+    env = CoverageEnv(scenario_config("office", map_seed=0))
     env.reset(seed=0)
     world = env.world
     known = KnownMap(world, world.config.robot.radius + world.collision_margin, 10.0)

@@ -21,8 +21,9 @@ from typing import Any
 import numpy as np
 import torch
 
-from lirl.agents.config import EncoderConfig, RunConfig, SACConfig
-from lirl.agents.training import train
+from lirl.learners.config import EncoderConfig, SACConfig
+from lirl.runs.config import RunConfig
+from lirl.runs.training_loop import train
 
 AGENTS = ("sac", "lirl")
 

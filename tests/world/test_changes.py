@@ -7,8 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lirl.world.config import EnvConfig, ObstacleChange
+from lirl.world.config import ObstacleChange
 from lirl.world.env import CoverageEnv
+from lirl.world.scenarios import scenario_config
 
 from .conftest import small_config, walled_room
 from .test_invariants import assert_incremental_state_matches_recompute
@@ -64,4 +65,4 @@ def test_an_obstacle_never_lands_on_the_robot(room_file: Path) -> None:
 
 def test_changes_schedule_validates_its_entries() -> None:
     with pytest.raises(ValueError, match="change.time"):
-        EnvConfig.for_scenario("outdoor", changes=(ObstacleChange(-1.0, "add", "disc", (1, 1, 1)),))
+        scenario_config("outdoor", changes=(ObstacleChange(-1.0, "add", "disc", (1, 1, 1)),))

@@ -16,6 +16,7 @@ from lirl.world.config import (
     RewardConfig,
     RobotConfig,
 )
+from lirl.world.scenarios import scenario_config
 
 
 @pytest.mark.parametrize(
@@ -49,7 +50,7 @@ def test_bad_value_names_the_field(build: object, field: str) -> None:
 
 
 def test_config_round_trips_through_a_dict() -> None:
-    config = EnvConfig.for_scenario(
+    config = scenario_config(
         "warehouse", changes=(ObstacleChange(30.0, "add", "rectangle", (10.0, 10.0, 2.0, 3.0)),)
     )
     assert EnvConfig.from_dict(config.to_dict()) == config
@@ -60,6 +61,6 @@ def test_config_round_trips_through_a_dict() -> None:
 
 def test_office_preset_has_the_paper_scale_ideal_time() -> None:
     """Swath × v_max of the office robot gives the paper's order of minutes for ~2000 m²."""
-    config = EnvConfig.for_scenario("office")
+    config = scenario_config("office")
     assert config.swath_width == pytest.approx(2 * config.robot.tool_radius)
-    assert EnvConfig.for_scenario("outdoor").swath_width == pytest.approx(10.0)
+    assert scenario_config("outdoor").swath_width == pytest.approx(10.0)

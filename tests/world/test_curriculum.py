@@ -19,8 +19,9 @@ from lirl.world.curriculum import (
 )
 from lirl.world.env import CoverageEnv
 from lirl.world.rooms import RoomSpec, generate_room
+from lirl.world.scenarios import scenario_config
 
-OFFICE = EnvConfig.for_scenario("office")
+OFFICE = scenario_config("office")
 
 
 @pytest.mark.parametrize("seed", range(8))
@@ -133,7 +134,7 @@ def test_curriculum_env_follows_the_gymnasium_contract() -> None:
 
 
 def test_a_scenario_stage_keeps_the_base_grid_and_sensor() -> None:
-    base = EnvConfig.for_scenario("warehouse", cell_size=0.125)
+    base = scenario_config("warehouse", cell_size=0.125)
     env = CurriculumEnv(base, CurriculumConfig((Stage("variants", scenario="warehouse"),)))
     env.reset(seed=0)
     drawn = env.env.config

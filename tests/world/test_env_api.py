@@ -12,6 +12,7 @@ from gymnasium.utils.env_checker import check_env
 import lirl  # noqa: F401  (registers the ids)
 from lirl.world.config import EnvConfig, EpisodeConfig
 from lirl.world.env import CoverageEnv
+from lirl.world.scenarios import scenario_config
 
 from .conftest import small_config
 
@@ -42,7 +43,7 @@ def test_same_seed_same_trajectory(room_config: EnvConfig) -> None:
 
 
 def test_random_map_variants_follow_the_reset_seed() -> None:
-    config = EnvConfig.for_scenario("office", map_seed=None)
+    config = scenario_config("office", map_seed=None)
     first, second = CoverageEnv(config), CoverageEnv(config)
     first.reset(seed=5)
     second.reset(seed=5)
@@ -52,7 +53,7 @@ def test_random_map_variants_follow_the_reset_seed() -> None:
 
 
 def test_canonical_map_is_fixed_across_resets() -> None:
-    env = CoverageEnv(EnvConfig.for_scenario("office"))
+    env = CoverageEnv(scenario_config("office"))
     env.reset(seed=1)
     truth = env.world.truth.copy()
     env.reset(seed=2)

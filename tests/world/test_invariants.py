@@ -11,8 +11,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from lirl.world import reference
-from lirl.world.config import EnvConfig, RobotConfig
+from lirl.world.config import RobotConfig
 from lirl.world.env import CoverageEnv
+from lirl.world.scenarios import scenario_config
 from lirl.world.state import build_pyramid, recompute_frontier
 
 from .conftest import CELL, small_config, walled_room
@@ -122,7 +123,7 @@ def test_incremental_maps_equal_a_full_recompute_after_many_steps() -> None:
 
 
 def test_outdoor_exploration_state_equals_a_full_recompute() -> None:
-    env = CoverageEnv(EnvConfig.for_scenario("outdoor"))
+    env = CoverageEnv(scenario_config("outdoor"))
     env.reset(seed=1)
     rng = np.random.default_rng(1)
     for _ in range(150):
@@ -133,7 +134,7 @@ def test_outdoor_exploration_state_equals_a_full_recompute() -> None:
 
 def test_coarsest_scale_reaches_across_the_map() -> None:
     for scenario in ("office", "warehouse", "outdoor"):
-        env = CoverageEnv(EnvConfig.for_scenario(scenario))
+        env = CoverageEnv(scenario_config(scenario))
         env.reset(seed=0)
         world, obs = env.world, env.config.observation
         top_side = (

@@ -11,6 +11,7 @@ from PIL import Image
 from lirl.world.config import EnvConfig, ObstacleChange
 from lirl.world.env import CoverageEnv
 from lirl.world.grid import load_map, read_map_file, resample_obstacles
+from lirl.world.scenarios import scenario_config
 
 from .conftest import small_config, walled_room
 
@@ -141,7 +142,7 @@ def test_the_cell_limit_reaches_the_environment(room_file: Path) -> None:
     with pytest.raises(ValueError, match="max_map_cells"):
         CoverageEnv(EnvConfig.from_map_file(room_file, 0.1, max_map_cells=100))
     with pytest.raises(ValueError, match="office map .* max_map_cells"):
-        CoverageEnv(EnvConfig.for_scenario("office", max_map_cells=1000))
+        CoverageEnv(scenario_config("office", max_map_cells=1000))
 
 
 def test_a_decompression_bomb_is_a_clear_error(

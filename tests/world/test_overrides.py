@@ -15,13 +15,14 @@ from lirl.cli import build_parser, main
 from lirl.commands.train import build_config
 from lirl.world.config import TIME_CAP_FACTOR, TIME_CAP_FLOOR, EnvConfig
 from lirl.world.overrides import PRESETS, build_env_config, parse_setting, read_config_file
+from lirl.world.scenarios import scenario_config
 
 from .conftest import walled_room
 
 
 def world_of(argv: list[str]) -> EnvConfig:
     """The world ``lirl train ARGV`` would train in, read back from ``env.unwrapped``."""
-    from lirl.agents.factory import make_env
+    from lirl.runs.factory import make_env
 
     env = make_env(build_config(build_parser().parse_args(["train", *argv])))
     try:
@@ -72,7 +73,7 @@ def test_the_large_preset_magnifies_the_rl_cpp_sensor_and_keeps_the_robot(
     rooms = build_env_config(map_path=room_file, meters_per_pixel=0.0375, preset="rl-cpp")
     for scenario in ("office", "warehouse", "outdoor"):
         large = build_env_config(scenario=scenario, preset="rl-cpp-large")
-        default = EnvConfig.for_scenario(scenario)
+        default = scenario_config(scenario)
         assert (large.robot, large.episode) == (default.robot, default.episode)
         assert large.coverage == default.coverage
         assert large.cell_size / rooms.cell_size == pytest.approx(10 / 3)

@@ -58,8 +58,8 @@ def _print(result: dict[str, Any], as_json: bool) -> None:
 def run_train(args: argparse.Namespace) -> int:
     if not args.seconds > 0:
         raise ValueError(f"--seconds must be positive, got {args.seconds}")
-    from lirl.bench.train_speed import run
     from lirl.commands.train import build_config
+    from lirl.speed.train_speed import run
 
     result = run(
         build_config(args),
@@ -78,7 +78,7 @@ def run_env(args: argparse.Namespace) -> int:
         )
     for variable in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ.setdefault(variable, "1")
-    from lirl.bench.env_speed import run
+    from lirl.speed.env_speed import run
 
     _print(run(args.scenario, args.steps, args.seed, args.reference_steps, args.repeats), args.json)
     return 0

@@ -108,8 +108,8 @@ def _world(args: argparse.Namespace, learned: str | None, preset: str | None) ->
 
 def _trained_map_world(learned: str | None) -> Any:
     """The map-file world a learned agent was trained with, or None (none, or a scenario)."""
-    from lirl.agents.controller import saved_run_config
-    from lirl.agents.pretrained import PREFIX, pretrained_run_config
+    from lirl.runs.policy_controller import saved_run_config
+    from lirl.runs.pretrained import PREFIX, pretrained_run_config
     from lirl.world.config import EnvConfig
 
     if learned is None:
@@ -154,7 +154,7 @@ def _draw_room(world: Any, seed: int, out: Path) -> Path:
 def shipped_agent(world: str) -> tuple[str | None, str | None]:
     """``pretrained:NAME`` of the best shipped model for ``world`` (a DEMO_MODELS key) and
     the sensor preset it drives that world with; ``(None, None)`` where none ships."""
-    from lirl.agents.pretrained import available_models
+    from lirl.runs.pretrained import available_models
 
     shipped = available_models()
     candidates = DEMO_MODELS.get(world, ())
@@ -165,27 +165,28 @@ def shipped_agent(world: str) -> tuple[str | None, str | None]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from lirl.evaluation.controllers import best_controller_name
     from lirl.evaluation.harness import run_episode
     from lirl.evaluation.report import plot_episode_curves, write_json
+    from lirl.planners.registry import best_planner_name
+    from lirl.runs.agent_lookup import make_controller
 
     where = "mapfile" if args.map is not None else args.scenario
     learned, shipped_preset = (args.agent, None) if args.agent else shipped_agent(where)
     preset = args.preset or shipped_preset
     world = _world(args, learned, preset)
-    contenders = {"planner": args.planner or best_controller_name(world)}
+    contenders = {"planner": args.planner or best_planner_name(world)}
     if learned is not None:
         contenders["learned"] = learned
     args.out.mkdir(parents=True, exist_ok=True)
     episodes = {}
     for role, agent in contenders.items():
+        controller = make_controller(agent, args.seed, args.stochastic and role == "learned")
         episodes[agent] = run_episode(
-            agent,
+            controller,
             world,
             seed=args.seed,
             path_png=args.out / f"{role}_path.png",
             video=args.out / f"{role}_episode.gif" if args.gif else None,
-            stochastic=args.stochastic and role == "learned",
         )
     plot_episode_curves(episodes, f"seed {args.seed}", args.out / "coverage.png")
     write_json(

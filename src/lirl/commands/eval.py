@@ -11,7 +11,7 @@ import json
 from pathlib import Path
 from typing import cast
 
-from lirl.commands.world_options import add_world_options, world_config
+from lirl.commands.world_options import add_world_options, world_from_flags
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -54,16 +54,18 @@ def run(args: argparse.Namespace) -> int:
     from lirl.evaluation import report
     from lirl.evaluation.corpus import evaluate_corpus, map_files
     from lirl.evaluation.harness import EvalConfig, evaluate
+    from lirl.planners.registry import PLANNERS
+    from lirl.runs.agent_lookup import controller_factory
     from lirl.world.config import EnvConfig
 
     def map_env(path: Path) -> EnvConfig:
         """The world of one corpus map, with the same options as --map."""
         return cast(
-            EnvConfig, world_config(argparse.Namespace(**{**vars(args), "map": path}), None)
+            EnvConfig, world_from_flags(argparse.Namespace(**{**vars(args), "map": path}), None)
         )
 
     maps = map_files(args.maps) if args.maps is not None else []
-    env = map_env(maps[0]) if maps else world_config(args, args.scenario)
+    env = map_env(maps[0]) if maps else world_from_flags(args, args.scenario)
     config = EvalConfig(
         agent=args.agent,
         env=env,
@@ -73,6 +75,9 @@ def run(args: argparse.Namespace) -> int:
         max_steps=args.max_steps,
         plot_dir=str(args.plot) if args.plot else None,
         stochastic=args.stochastic,
+        controller=None
+        if args.agent in PLANNERS
+        else controller_factory(args.agent, args.stochastic),
     )
     if maps:
         result = evaluate_corpus(config, maps, map_env, progress=not args.quiet)

@@ -30,7 +30,7 @@ def add_parser(subparsers: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from lirl.agents.pretrained import MODELS_DIR, PREFIX, available_models, export_policy
+    from lirl.runs.pretrained import MODELS_DIR, PREFIX, available_models, export_policy
 
     models_dir = args.dir or MODELS_DIR
     if args.action == "export":

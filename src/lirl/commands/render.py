@@ -24,9 +24,9 @@ def run(args: argparse.Namespace) -> int:
     import gymnasium as gym
     import torch
 
-    from lirl.agents.controller import PolicyController, load_agent
-    from lirl.agents.factory import make_env
     from lirl.evaluation.harness import run_episode
+    from lirl.runs.factory import make_env
+    from lirl.runs.policy_controller import PolicyController, load_agent
     from lirl.world.env import CoverageEnv
 
     if args.every < 1:

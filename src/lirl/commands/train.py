@@ -1,7 +1,7 @@
 """``lirl train``: train SAC, DDPG, PPO, LIRL or MB-I on a scenario, or resume a killed run.
 
 Every flag defaults to None so the command knows what was typed: a new run
-fills the rest from :class:`~lirl.agents.config.RunConfig` (and
+fills the rest from :class:`~lirl.runs.config.RunConfig` (and
 :data:`NEW_RUN_DEFAULTS`), a resume from the saved run, and a typed flag that
 would change what a saved run learns is refused by name (docs/runs.md).
 
@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from lirl.commands.world_options import add_world_options, uses_world_options, world_config
+from lirl.commands.world_options import add_world_options, uses_world_options, world_from_flags
 from lirl.world.config import SCENARIO_NAMES
 
 # Flag → the config paths it sets; --scenario/--map, --async-envs and --no-progress
@@ -54,7 +54,8 @@ def lirl_config(agent: str, no_maer: bool, no_lim: bool, no_mspl: bool, fixed_n:
     """The LirlConfig the component flags ask for; ValueError (one line) when they conflict."""
     from dataclasses import replace
 
-    from lirl.agents.config import LIRL_AGENTS, LirlConfig
+    from lirl.learners.lirl.config import LirlConfig
+    from lirl.runs.config import LIRL_AGENTS
 
     given = [
         flag
@@ -146,7 +147,7 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     """The settings of a run that ``lirl train`` and ``lirl bench train`` share.
 
     Every one defaults to None, so the command knows what was typed."""
-    from lirl.agents.config import AGENT_NAMES
+    from lirl.runs.config import AGENT_NAMES
 
     parser.add_argument("--agent", choices=AGENT_NAMES, help="default sac")
     for flag, part in (("--no-maer", "uniform replay, no memory"),
@@ -226,7 +227,7 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
 def _weights_source(text: str) -> str:
     """A checkpoint or run path made absolute (the run finds it from any directory),
     or a ``pretrained:NAME`` as typed."""
-    from lirl.agents.pretrained import PREFIX
+    from lirl.runs.pretrained import PREFIX
 
     return text if text.startswith(PREFIX) else str(Path(text).resolve())
 
@@ -242,7 +243,7 @@ def _environment(
         return None
     if args.map is not None or scenario in SCENARIO_NAMES:
         # The whole effective world goes into the run's config.json and checkpoints.
-        return "lirl/Coverage-v0", {"config": world_config(args, scenario).to_dict()}
+        return "lirl/Coverage-v0", {"config": world_from_flags(args, scenario).to_dict()}
     if uses_world_options(args) or args.meters_per_pixel is not None:
         raise ValueError(
             f"--preset, --config, --coverage, --set and --meters-per-pixel set lirl's coverage "
@@ -291,7 +292,7 @@ def _flag_of(path: str) -> str:
 
 def build_config(args: argparse.Namespace) -> Any:
     """The config of a new run: defaults, then every typed flag."""
-    from lirl.agents.config import RunConfig, with_changes
+    from lirl.runs.config import RunConfig, with_changes
 
     typed = _typed_settings(args, default_scenario="office")
     # The agent and its LIRL parts in one change: an mb-i config with all parts on is invalid.
@@ -300,7 +301,7 @@ def build_config(args: argparse.Namespace) -> Any:
     config = with_changes(config, _lever_settings(args, config))
     _check_initial_alpha(args, config)
     if config.init_from is not None and args.prior_data is None:
-        from lirl.agents.initial_weights import source_settings
+        from lirl.runs.initial_weights import source_settings
 
         # The networks' settings come with their weights (--prior-data sets its own).
         config = with_changes(config, source_settings(config.init_from))
@@ -309,8 +310,8 @@ def build_config(args: argparse.Namespace) -> Any:
 
 def _check_initial_alpha(args: argparse.Namespace, config: Any) -> None:
     """``--initial-alpha`` only where it takes effect: a SAC agent whose α starts fresh."""
-    from lirl.agents.config import LIRL_AGENTS
-    from lirl.agents.pretrained import PREFIX
+    from lirl.runs.config import LIRL_AGENTS
+    from lirl.runs.pretrained import PREFIX
 
     if getattr(args, "initial_alpha", None) is None:  # lirl bench train has no such flag
         return
@@ -336,7 +337,7 @@ def _part_settings(args: argparse.Namespace, agent: str) -> dict[str, Any]:
 
 def _lever_settings(args: argparse.Namespace, config: Any) -> dict[str, Any]:
     """Curriculum, prior data and DAgger warm start (docs/training.md), as config paths."""
-    from lirl.agents.config import DaggerConfig, PriorDataConfig
+    from lirl.runs.config import DaggerConfig, PriorDataConfig
 
     typed: dict[str, Any] = {}
     if args.curriculum is not None:
@@ -366,8 +367,8 @@ def _lever_settings(args: argparse.Namespace, config: Any) -> dict[str, Any]:
 
 def _resume_config(args: argparse.Namespace) -> Any:
     """The saved run's config with the typed flags on top (the resume checks them)."""
-    from lirl.agents.config import with_changes
-    from lirl.agents.run_dir import saved_config
+    from lirl.runs.config import with_changes
+    from lirl.runs.run_dir import saved_config
 
     if args.overwrite:
         raise ValueError("--resume continues a run and --overwrite replaces it: pick one")
@@ -381,24 +382,33 @@ def _resume_config(args: argparse.Namespace) -> Any:
 
 
 def run(args: argparse.Namespace) -> int:
-    from lirl.agents.errors import CheckpointError, DivergenceError, ResumeConflictError
-    from lirl.agents.training import build_run, train_run
+    from lirl.learners.divergence import DivergenceError
+    from lirl.runs.errors import CheckpointError, ResumeConflictError
+    from lirl.runs.run_state import Run
+    from lirl.runs.training_loop import train
 
     resume = args.resume is not None
     config = _resume_config(args) if resume else build_config(args)
     out = args.resume or args.out or Path("runs") / f"{config.agent}-{args.scenario or 'office'}"
+    built: list[Run] = []
+
+    def started(run: Run) -> None:
+        built.append(run)
+        if run.changes:
+            print(f"resuming {run.last_checkpoint} with {_changes(run.changes)}", file=sys.stderr)
+
     try:
-        built = build_run(config, out, resume=resume, overwrite=args.overwrite)
+        result = train(config, out, resume=resume, overwrite=args.overwrite, on_built=started)
     except ResumeConflictError as error:
         raise ValueError(f"--resume {out}: {_conflicts(error.conflicts)}") from error
-    if built.changes:
-        print(f"resuming {built.last_checkpoint} with {_changes(built.changes)}", file=sys.stderr)
-    try:
-        result = train_run(built)
-    except (DivergenceError, CheckpointError) as error:  # the run failed, not its input
-        print(f"lirl train: {error}", file=sys.stderr)
+    except (DivergenceError, CheckpointError) as error:
+        if not built:  # the input was refused before training began
+            raise
+        print(f"lirl train: {error}", file=sys.stderr)  # the run failed, not its input
         return 1
     except OSError as error:  # a log write on a full disk; the checkpoints are untouched
+        if not built:
+            raise
         print(f"lirl train: could not write to {out}: {error.strerror or error}", file=sys.stderr)
         return 1
     print(
@@ -420,7 +430,7 @@ def _conflicts(conflicts: dict[str, tuple[Any, Any]]) -> str:
             f"{_flag_of(k)} (saved {s!r}, given {w!r})" for k, (s, w) in conflicts.items()
         )
     )
-    from lirl.agents.run_dir import RESUMABLE
+    from lirl.runs.run_dir import RESUMABLE
 
     allowed = sorted({_flag_of(p) for p in RESUMABLE} - set(RESUMABLE))
     return f"cannot change {named}; a resume may change only {', '.join(allowed)}"
@@ -431,11 +441,11 @@ def load_curriculum(config: Any, args: argparse.Namespace) -> Any:
     import json
     import tomllib
 
-    from lirl.agents.factory import world_config
+    from lirl.runs.factory import run_world
     from lirl.world.curriculum import CurriculumConfig, default_curriculum
 
     if args.curriculum == "default":
-        return default_curriculum(world_config(config), args.curriculum_maps)
+        return default_curriculum(run_world(config), args.curriculum_maps)
     path = Path(args.curriculum)
     if not path.is_file():
         raise ValueError(f"--curriculum: {str(path)!r} is neither 'default' nor a file")

@@ -42,7 +42,7 @@ def add_world_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def world_config(args: argparse.Namespace, scenario: str | None) -> Any:
+def world_from_flags(args: argparse.Namespace, scenario: str | None) -> Any:
     """The effective :class:`~lirl.world.config.EnvConfig` of the parsed options."""
     from lirl.world.env import effective_config
     from lirl.world.overrides import build_env_config

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from multiprocessing import get_context
@@ -23,8 +23,9 @@ from typing import Any
 import numpy as np
 
 from lirl.evaluation import metrics
-from lirl.evaluation.controllers import Controller, make_controller
+from lirl.planners.registry import Controller, make_planner
 from lirl.world.config import EnvConfig
+from lirl.world.env import CoverageEnv
 
 # Why an episode ended: the coverage goal; the time cap; no new coverage for the stall
 # time; the controller had nothing left (``controller.done``); the caller's --max-steps.
@@ -46,7 +47,12 @@ SUMMARY_KEYS = (
 
 @dataclass(frozen=True)
 class EvalConfig:
-    """One evaluation run: an agent, a world, seeds ``seed .. seed + episodes − 1``."""
+    """One evaluation run: an agent, a world, seeds ``seed .. seed + episodes − 1``.
+
+    ``agent`` names the agent in results; ``controller`` builds its controller for an
+    episode's seed (picklable, for worker processes). Without one, ``agent`` must name a
+    planner; a learned agent's comes from :func:`lirl.runs.agent_lookup.controller_factory`.
+    """
 
     agent: str
     env: EnvConfig
@@ -58,6 +64,7 @@ class EvalConfig:
     curve_points: int = 400
     stochastic: bool = False
     extra: dict[str, Any] = field(default_factory=dict)
+    controller: Callable[[int], Controller] | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         if self.episodes < 1:
@@ -68,6 +75,10 @@ class EvalConfig:
             raise ValueError(f"workers must be positive, got {self.workers}")
         if self.max_steps is not None and self.max_steps < 1:
             raise ValueError(f"max_steps must be positive, got {self.max_steps}")
+        if self.controller is None:
+            make_planner(self.agent)  # a name that is no planner fails here, not in a worker
+            if self.stochastic:
+                raise ValueError(f"--stochastic is for learned agents, not planner {self.agent!r}")
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -98,21 +109,13 @@ def run_episode(
     video: Path | str | None = None,
     frame_every: int = 4,
     curve_points: int = 400,
-    stochastic: bool = False,
 ) -> dict[str, Any]:
     """Run one episode and return its metrics (JSON-ready), the coverage curve and timings.
 
-    ``agent`` is a name or checkpoint for :func:`make_controller` (``stochastic``
-    goes with it), or a controller object (the training loop scores its live policy
-    this way).
+    ``agent`` is the controller to run, or the name of a planner.
     """
-    from lirl.world.env import CoverageEnv
-
     env = CoverageEnv(config, render_mode="rgb_array" if video is not None else None)
-    if isinstance(agent, str):
-        controller = make_controller(agent, seed=seed, stochastic=stochastic)
-    else:
-        controller = agent
+    controller = make_planner(agent, seed) if isinstance(agent, str) else agent
     obs, info = env.reset(seed=seed)
     controller.reset(env)
     world = env.world
@@ -169,12 +172,12 @@ def run_episode(
         "curve": _curve(trace.times_s, trace.coverage, curve_points),
     }
     if path_png is not None:
-        from lirl.world.render import save_path_png
+        from lirl.world.render import save_path_png  # matplotlib only when drawn
 
         save_path_png(world, env.path, path_png)
         result["path_png"] = str(path_png)
     if video is not None:
-        from lirl.world.render import save_video
+        from lirl.world.render import save_video  # imageio only when drawn
 
         save_video([f for f in frames if f is not None], video)
         result["video"] = str(video)
@@ -183,18 +186,19 @@ def run_episode(
 
 
 def _episode_job(
-    args: tuple[str, dict[str, Any], int, int | None, str | None, int, bool],
+    args: tuple[
+        str, Callable[[int], Controller] | None, dict[str, Any], int, int | None, str | None, int
+    ],
 ) -> dict[str, Any]:
-    agent, env_dict, seed, max_steps, plot_dir, points, stochastic = args
+    agent, make, env_dict, seed, max_steps, plot_dir, points = args
     png = Path(plot_dir) / f"path_seed{seed}.png" if plot_dir else None
     return run_episode(
-        agent,
+        make(seed) if make is not None else agent,
         EnvConfig.from_dict(env_dict),
         seed,
         max_steps=max_steps,
         path_png=png,
         curve_points=points,
-        stochastic=stochastic,
     )
 
 
@@ -236,12 +240,12 @@ def evaluate_many(configs: Sequence[EvalConfig], progress: bool = True) -> list[
         jobs += [
             (
                 config.agent,
+                config.controller,
                 env_dict,
                 config.seed + k,
                 config.max_steps,
                 config.plot_dir,
                 config.curve_points,
-                config.stochastic,
             )
             for k in range(config.episodes)
         ]

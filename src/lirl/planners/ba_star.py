@@ -1,6 +1,6 @@
 """BA* (Viet et al., 2013): boustrophedon motions, backtracking points, A* to the best one.
 
-On the cell grid of :class:`lirl.planners.cell_grid.CellGrid` (side D from the
+On the cell grid of :class:`lirl.planners.coverage_cells.CellGrid` (side D from the
 swath), the robot repeats boustrophedon motion with the priority north,
 south, east, west: it keeps moving north while the next cell is free and
 unvisited, else south, else east, else west.  When no direction is open it
@@ -17,8 +17,7 @@ from collections import deque
 
 import numpy as np
 
-from lirl.planners.cell_grid import CellGrid
-from lirl.planners.cell_planning import CellPlannerConfig
+from lirl.planners.coverage_cells import CellGrid, CellPlannerConfig
 from lirl.planners.known_map import KnownMap
 
 # North, south, east, west as (d_row, d_col); row = +y is north.

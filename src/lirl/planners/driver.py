@@ -99,7 +99,7 @@ class DriverConfig:
 
 
 class GoalDriver:
-    """A :class:`lirl.evaluation.controllers.Controller` built from a goal source."""
+    """A :class:`lirl.planners.registry.Controller` built from a goal source."""
 
     def __init__(self, source: GoalSource, config: DriverConfig | None = None) -> None:
         self.source = source

@@ -353,13 +353,6 @@ class EnvConfig:
         return max(TIME_CAP_FLOOR, TIME_CAP_FACTOR * self.ideal_time(reachable_area))
 
     @classmethod
-    def for_scenario(cls, name: str, **overrides: Any) -> EnvConfig:
-        """The preset of a built-in scenario (see docs/environment.md), with overrides."""
-        from lirl.world.scenarios import preset
-
-        return dataclasses.replace(preset(name), **overrides)
-
-    @classmethod
     def from_map_file(
         cls, path: str | Path, meters_per_pixel: float, **overrides: Any
     ) -> EnvConfig:

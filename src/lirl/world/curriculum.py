@@ -34,6 +34,7 @@ from lirl.world.config import IN_MEMORY_MAP, SCENARIO_NAMES, EnvConfig, EpisodeC
 from lirl.world.env import CoverageEnv, Observation, fixed_map
 from lirl.world.grid import GroundTruthMap
 from lirl.world.rooms import EMPTY_ROOMS, FURNISHED_ROOMS, RoomSpec, generate_room
+from lirl.world.scenarios import scenario_config
 
 RL_CPP_METERS_PER_PIXEL = 0.0375
 RL_CPP_ROBOT_RADIUS = 0.15
@@ -284,7 +285,7 @@ class CurriculumEnv(gym.Env[Observation, NDArray[np.float32]]):
     def _fixed_env(self, stage: Stage, index: int, episode: EpisodeConfig) -> CoverageEnv:
         if stage.scenario is not None:
             config = dataclasses.replace(
-                EnvConfig.for_scenario(stage.scenario),
+                scenario_config(stage.scenario),
                 map_seed=None,
                 cell_size=self.base.cell_size,  # the grid the observation is read at
                 robot=self.base.robot,

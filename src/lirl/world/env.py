@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 from lirl.world import kernels, scenarios
 from lirl.world.config import IN_MEMORY_MAP, EnvConfig
 from lirl.world.grid import GroundTruthMap, load_map
+from lirl.world.scenarios import scenario_config
 from lirl.world.state import World, map_facts
 
 Observation = dict[str, Any]
@@ -48,7 +49,7 @@ class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
         render_mode: str | None = None,
         ground_truth: GroundTruthMap | None = None,
     ) -> None:
-        config = config if config is not None else EnvConfig.for_scenario("office")
+        config = config if config is not None else scenario_config("office")
         if ground_truth is not None and not math.isclose(ground_truth.cell_size, config.cell_size):
             raise ValueError(
                 f"ground_truth cell size {ground_truth.cell_size} differs from the config's "
@@ -150,7 +151,7 @@ class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
     def render(self) -> NDArray[np.uint8] | None:
         if self.render_mode != "rgb_array":
             return None
-        from lirl.world.render import draw_frame
+        from lirl.world.render import draw_frame  # matplotlib only when drawn
 
         return draw_frame(self.world, self.path, self.config.lidar)
 

@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from lirl.world.config import SECTIONS, EnvConfig, ObstacleChange, path_value, replace_paths
+from lirl.world.scenarios import scenario_config
 
 TOP_LEVEL = ("cell_size", "map_seed", "start_pose", "max_map_cells")
 """Top-level fields an override may set; the map itself comes from ``--scenario`` or ``--map``,
@@ -140,6 +141,12 @@ def convert(key: str, kind: Any, value: Any) -> Any:
             raise ValueError(f"{key} must be a list of numbers, got {value!r}")
         element = args[0]
         return tuple(convert(key, element, v.strip() if text else v) for v in items)
+    if kind is bool:
+        if isinstance(value, bool):
+            return value
+        if text and value.lower() in ("true", "false"):
+            return value.lower() == "true"
+        raise ValueError(f"{key} must be true or false, got {value!r}")
     if kind in (int, float):
         return _number(key, kind, value)
     if kind is str and text:
@@ -187,12 +194,13 @@ def read_config_file(path: str | Path) -> dict[str, Any]:
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
         raise ValueError(f"config file {str(path)!r} is not valid TOML: {error}") from error
     try:
-        return _flatten(data)
+        return table_overrides(data)
     except ValueError as error:
         raise ValueError(f"config file {str(path)!r}: {error}") from error
 
 
-def _flatten(data: Mapping[str, Any]) -> dict[str, Any]:
+def table_overrides(data: Mapping[str, Any]) -> dict[str, Any]:
+    """A parsed TOML table of world settings as dotted keys, each converted to its type."""
     values: dict[str, Any] = {}
     for name, value in data.items():
         if name == "changes":
@@ -256,7 +264,7 @@ def build_env_config(
     else:
         if meters_per_pixel is not None:
             raise ValueError("--meters-per-pixel is the resolution of a --map file")
-        base = EnvConfig.for_scenario(scenario or "office")
+        base = scenario_config(scenario or "office")
     values: dict[str, Any] = {}
     if preset is not None:
         if preset not in PRESETS:

@@ -1,4 +1,8 @@
-"""Gymnasium ids for the built-in scenarios, for map files and for any configured world."""
+"""Gymnasium ids for the built-in scenarios, for map files and for any configured world.
+
+``import lirl`` registers the ids; the world itself (numba kernels, SciPy) is imported
+only when an env is made, which is why the imports below sit inside the functions.
+"""
 
 from __future__ import annotations
 
@@ -14,10 +18,10 @@ ENV_IDS = {
 
 
 def make_scenario_env(scenario: str, render_mode: str | None = None, **overrides: Any) -> Any:
-    from lirl.world.config import EnvConfig
     from lirl.world.env import CoverageEnv
+    from lirl.world.scenarios import scenario_config
 
-    return CoverageEnv(EnvConfig.for_scenario(scenario, **overrides), render_mode=render_mode)
+    return CoverageEnv(scenario_config(scenario, **overrides), render_mode=render_mode)
 
 
 def make_map_file_env(

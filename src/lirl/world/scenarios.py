@@ -8,9 +8,11 @@ user of that setting would believe in; docs/environment.md gives reasons.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -321,3 +323,8 @@ def generate(name: str, seed: int, cell: float, max_cells: int = MAX_MAP_CELLS) 
     side = round(scenario.size / cell)
     check_map_size(f"the {name} map at cell_size {cell} m", (side, side), max_cells)
     return scenario.generate(np.random.default_rng(seed), cell, scenario.size)
+
+
+def scenario_config(name: str, **overrides: Any) -> EnvConfig:
+    """The preset of a built-in scenario (see docs/environment.md), with overrides."""
+    return dataclasses.replace(preset(name), **overrides)

@@ -1,0 +1,95 @@
+"""Start a new run from a trained agent's weights (``RunConfig.init_from``): fine-tuning.
+
+A user with a shipped or trained agent and maps of their own should not pay the
+million steps it took to learn to drive again; SB3's ``load`` then ``learn`` on a
+new env does the same. The new run keeps its own config (world, curriculum,
+replay), so what changes is only where the networks start:
+
+- a checkpoint or run directory gives the whole agent state: networks, target
+  networks, optimiser moments and entropy temperature, so the critic that judged
+  the actor comes along with it;
+- ``pretrained:NAME`` gives the encoder and actor only (a shipped model holds no
+  critic); the critics start fresh.
+
+The replay buffer, step counter and curriculum stage start fresh either way: they
+belong to the old run's worlds. Settings that change what the weights compute but not
+their shapes (``SHAPELESS_SETTINGS``) must match the source's, or a critic loads into
+another function without a word: every fine-tune of the LayerNorm-critic rooms agent
+into a plain critic collapsed within 50k steps before this was checked.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from lirl.learners.sac import SAC
+from lirl.runs.checkpoint import load_checkpoint, refused_unless_it_fits, restore_from
+from lirl.runs.config import RunConfig, config_from_dict
+from lirl.runs.errors import CheckpointError
+from lirl.runs.pretrained import PREFIX, pretrained_policy
+from lirl.world.config import path_value
+
+# Run settings that change what saved weights compute without changing their shapes (the
+# LayerNorm of the critics has no parameters), so a state-dict load cannot tell them apart.
+SHAPELESS_SETTINGS = ("sac.critic_layer_norm",)
+
+
+def source_settings(source: str) -> dict[str, Any]:
+    """The ``SHAPELESS_SETTINGS`` of a checkpoint or run directory (none for a shipped
+    model: it holds no critic), for a new run to take over."""
+    if source.startswith(PREFIX):
+        return {}
+    checkpoint, state = _saved_state(source)
+    saved = _saved_config(checkpoint, state)
+    return {key: path_value(saved, key) for key in SHAPELESS_SETTINGS}
+
+
+def load_initial_weights(agent: Any, config: RunConfig) -> None:
+    """Load the weights of ``config.init_from`` into ``config``'s fresh ``agent``.
+
+    An agent of another kind, networks of another shape (another encoder, another
+    observation) or of another function (``SHAPELESS_SETTINGS``) are refused in one line
+    naming the source.
+    """
+    agent_name, source = config.agent, config.init_from
+    assert source is not None
+    if source.startswith(PREFIX):
+        if not isinstance(agent, SAC):
+            raise ValueError(
+                f"init_from {source}: a shipped model holds a SAC policy; "
+                f"a {agent_name} agent cannot start from it"
+            )
+        saved_agent, policy = pretrained_policy(source.removeprefix(PREFIX))
+        with refused_unless_it_fits(Path(source), f"the {saved_agent} policy"):
+            agent.policy_modules().load_state_dict(policy)
+        return
+    checkpoint, state = _saved_state(source)
+    saved = _saved_config(checkpoint, state)
+    for key in SHAPELESS_SETTINGS:
+        theirs, ours = path_value(saved, key), path_value(config, key)
+        if theirs != ours:
+            raise CheckpointError(
+                f"init_from {source}: it was trained with {key} = {theirs} and this run has "
+                f"{ours}; the same weights would compute another function (lirl train "
+                "takes the source's value when --init-from is given)"
+            )
+    saved_kind = state.get("agent_name")
+    if saved_kind != agent_name:
+        raise CheckpointError(
+            f"{checkpoint}: holds a {saved_kind} agent; a {agent_name} run cannot start from it"
+        )
+    with refused_unless_it_fits(checkpoint, f"the saved {saved_kind} state"):
+        agent.load_state_dict(state["agent"])
+
+
+def _saved_state(source: str) -> tuple[Path, dict[str, Any]]:
+    path = Path(source)
+    if not path.exists():
+        raise ValueError(f"init_from {source}: no such checkpoint or run directory")
+    return restore_from(path, lambda p: load_checkpoint(p, with_buffer=False)[0])
+
+
+def _saved_config(checkpoint: Path, state: dict[str, Any]) -> RunConfig:
+    with refused_unless_it_fits(checkpoint, "the saved config"):
+        return config_from_dict(state["config"])
