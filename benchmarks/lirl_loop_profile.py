@@ -27,7 +27,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from lirl.commands.train import add_run_arguments, build_config
+from lirl.commands.run_options import add_run_arguments, new_config
 from lirl.learners import observation_encoder as encoder
 from lirl.learners import replay, sac
 from lirl.learners.lirl import agent as lirl_agent
@@ -74,7 +74,7 @@ def main() -> None:
     args = parser.parse_args()
     spent: defaultdict[str, float] = defaultdict(float)
     calls: Counter[str] = Counter()
-    config = bench_config(build_config(args), args.seconds)
+    config = bench_config(new_config(args), args.seconds)
     schedule = {"train_every": args.train_every, "rollout_every": args.rollout_every}
     if any(v is not None for v in schedule.values()):
         given = {k: v for k, v in schedule.items() if v is not None}

@@ -16,7 +16,7 @@ import json
 from dataclasses import replace
 from typing import Any
 
-from lirl.commands.train import add_run_arguments, build_config
+from lirl.commands.run_options import add_run_arguments, new_config
 from lirl.learners.lirl.config import LIMConfig
 from lirl.speed.train_speed import run
 
@@ -24,8 +24,10 @@ from lirl.speed.train_speed import run
 def bench(agent: str, seconds: float, train_every: int | None) -> dict[str, Any]:
     parser = argparse.ArgumentParser()
     add_run_arguments(parser)
-    args = parser.parse_args(["--agent", agent, "--scenario", "office", "--learning-starts", "300"])
-    config = build_config(args)
+    args = parser.parse_args(
+        ["--agent", agent, "--scenario", "office", "--set", "learning_starts=300"]
+    )
+    config = new_config(args)
     if train_every is not None:
         config = replace(config, lim=LIMConfig(train_every=train_every))
     result = run(config, seconds)

@@ -60,11 +60,19 @@ CASES = {
         "name different runs",
     ),
     "start from weights that are not there": (
-        ["train", "--scenario", "Pendulum-v1", "--init-from", "{tmp}/nothing", "--out", "{tmp}/x"],
+        [
+            "train",
+            "--scenario",
+            "Pendulum-v1",
+            "--set",
+            "init_from={tmp}/nothing",
+            "--out",
+            "{tmp}/x",
+        ],
         "no such checkpoint or run directory",
     ),
     "start from another agent's weights": (
-        ["train", "--agent", "ddpg", "--scenario", "Pendulum-v1", "--init-from", "{run}"]
+        ["train", "--agent", "ddpg", "--scenario", "Pendulum-v1", "--set", "init_from={run}"]
         + ["--out", "{tmp}/x"],
         "holds a sac agent; a ddpg run cannot start from it",
     ),

@@ -64,7 +64,7 @@ def test_overwrite_replaces_the_run_with_no_old_checkpoint_left(
 ) -> None:
     run = _copy(pendulum_run, tmp_path / "run")
     argv = ["train", "--agent", "ddpg", "--scenario", "Pendulum-v1", "--steps", "100"]
-    argv += ["--learning-starts", "50", "--checkpoint-every", "50", "--no-progress"]
+    argv += ["--set", "learning_starts=50", "--set", "checkpoint_every=50", "--no-progress"]
     assert main([*argv, "--out", str(run), "--overwrite"]) == 0
     printed = Path(capsys.readouterr().out.strip().rsplit("checkpoint ", 1)[1])
     assert printed.is_dir()

@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "lirl.commands.demo",
     "lirl.commands.bench",
     "lirl.commands.train",
+    "lirl.commands.config",
     "lirl.commands.eval",
     "lirl.commands.render",
     "lirl.commands.plot",

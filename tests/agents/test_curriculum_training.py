@@ -37,7 +37,7 @@ def _config(**overrides: object) -> RunConfig:
         total_steps=60,
         n_envs=2,
         buffer_capacity=200,
-        learning_starts=10_000,  # no updates: this checks the worlds, not learning
+        learning_starts=30,  # no update before step 30: this checks the worlds, not learning
         checkpoint_every=30,
         eval_episodes=0,
         progress=False,
@@ -71,18 +71,16 @@ def test_cli_default_curriculum_and_a_bad_file(
 ) -> None:
     bad = tmp_path / "c.toml"
     bad.write_text('[[stages]]\nname = "x"\nrooms = {min_side = 2.0}\n')
-    code = main(["train", "--curriculum", str(bad), "--steps", "10", "--out", str(tmp_path / "r")])
+    code = main(
+        ["train", "--set", "curriculum=" + str(bad), "--steps", "10", "--out", str(tmp_path / "r")]
+    )
     assert code == 2
     assert "min_side" in capsys.readouterr().err
-    code = main(["train", "--curriculum-maps", str(tmp_path), "--steps", "10"])
-    assert code == 2
-    assert "--curriculum-maps needs --curriculum default" in capsys.readouterr().err
 
 
 def test_map_paths_of_a_curriculum_file_are_relative_to_the_file(tmp_path: Path) -> None:
-    import argparse
-
-    from lirl.commands.train import load_curriculum
+    from lirl.runs.config import RunConfig
+    from lirl.runs.config_file import read_curriculum
 
     folder = tmp_path / "curricula"
     folder.mkdir()
@@ -90,5 +88,6 @@ def test_map_paths_of_a_curriculum_file_are_relative_to_the_file(tmp_path: Path)
         '[[stages]]\nname = "files"\nmaps = ["../maps/a.png", "/abs/b.png"]\n'
         "meters_per_pixel = 0.05\n"
     )
-    loaded = load_curriculum(None, argparse.Namespace(curriculum=str(folder / "maps.toml")))
+    loaded = read_curriculum(str(folder / "maps.toml"), RunConfig(), Path.cwd())
+    assert loaded is not None
     assert loaded.stages[0].maps == (str(tmp_path / "maps" / "a.png"), "/abs/b.png")

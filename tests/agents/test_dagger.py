@@ -93,5 +93,7 @@ def test_the_warm_start_runs_once_and_is_checkpointed(
     assert saved["run"]["warm_steps"] == 30
     resumed = train(replace(config, total_steps=30), tmp_path / "run", resume=True)
     assert resumed.state.warm_steps == 30 and resumed.state.step == 30
-    assert main(["train", "--agent", "ppo", "--dagger", "ba-star", "--steps", "5"]) == 2
+    assert (
+        main(["train", "--agent", "ppo", "--set", "warm_start.expert=ba-star", "--steps", "5"]) == 2
+    )
     assert "use it with sac, not ppo" in capsys.readouterr().err

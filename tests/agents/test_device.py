@@ -25,9 +25,10 @@ CUDA = torch.cuda.is_available()
 @pytest.mark.parametrize("device", ["cpu", "auto"])
 def test_train_runs_on_cpu_and_auto(device: str, tmp_path: Path) -> None:
     args = ["train", "--agent", "sac", "--scenario", FAKE, "--steps", "60", "--envs", "2",
-            "--batch-size", "8", "--learning-starts", "20", "--checkpoint-every", "60",
-            "--eval-episodes", "0", "--device", device, "--conv-channels", "4",
-            "--feature-dim", "8", "--out", str(tmp_path), "--no-progress"]  # fmt: skip
+            "--set", "sac.batch_size=8", "--set", "learning_starts=20",
+            "--set", "checkpoint_every=60", "--set", "eval_episodes=0", "--device", device,
+            "--set", "encoder.conv_channels=4", "--set", "encoder.feature_dim=8",
+            "--out", str(tmp_path), "--no-progress"]  # fmt: skip
     assert main(args) == 0
     state, _ = load_checkpoint(resolve_checkpoint(tmp_path))
     assert state["config"]["device"] == device

@@ -12,7 +12,7 @@ import pytest
 import torch
 
 from lirl.cli import build_parser
-from lirl.commands.train import build_config
+from lirl.commands.run_options import new_config
 from lirl.runs.errors import CheckpointError
 from lirl.runs.factory import make_agent
 from lirl.runs.initial_weights import load_initial_weights
@@ -70,9 +70,11 @@ def test_a_critic_of_another_function_is_refused_and_the_command_takes_the_sourc
         build_run(plain, tmp_path / "new")
     assert not (tmp_path / "new").exists()
     argv = ["train", "--map", str(world.map_path), "--meters-per-pixel", "0.075"]
-    config = build_config(build_parser().parse_args([*argv, "--init-from", str(tmp_path / "old")]))
+    config = new_config(
+        build_parser().parse_args([*argv, "--set", "init_from=" + str(tmp_path / "old")])
+    )
     assert config.sac.critic_layer_norm
-    assert not build_config(build_parser().parse_args(argv)).sac.critic_layer_norm
+    assert not new_config(build_parser().parse_args(argv)).sac.critic_layer_norm
 
 
 def test_a_shipped_model_gives_its_encoder_and_actor() -> None:
@@ -119,19 +121,22 @@ def test_initial_alpha_starts_a_shipped_policy_at_its_temperature_and_is_refused
     tmp_path: Path,
 ) -> None:
     # A shipped model holds no α, so a fine-tune of it starts at the default 0.2 unless
-    # told; a checkpoint brings its own α, and DDPG has none.
+    # told; a checkpoint brings its own α.
     world = walled_room(tmp_path)
     argv = ["train", "--map", str(world.map_path), "--meters-per-pixel", "0.075"]
-    config = build_config(build_parser().parse_args([*argv, "--initial-alpha", "0.02"]))
+    config = new_config(build_parser().parse_args([*argv, "--set", "sac.initial_alpha=0.02"]))
     run = build_run(config, tmp_path / "fresh")
     try:
         assert float(run.agent.alpha) == pytest.approx(0.02)
     finally:
         run.release()
     train(tiny_map_run(world, total_steps=10), tmp_path / "old")
-    checkpoint = [*argv, "--init-from", str(tmp_path / "old"), "--initial-alpha", "0.02"]
+    checkpoint = [
+        *argv,
+        "--set",
+        "init_from=" + str(tmp_path / "old"),
+        "--set",
+        "sac.initial_alpha=0.02",
+    ]
     with pytest.raises(ValueError, match="brings its own α"):
-        build_config(build_parser().parse_args(checkpoint))
-    ddpg = [*argv, "--agent", "ddpg", "--initial-alpha", "0.02"]
-    with pytest.raises(ValueError, match="--agent ddpg has none"):
-        build_config(build_parser().parse_args(ddpg))
+        new_config(build_parser().parse_args(checkpoint))

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import torch
 
-from lirl.cli import main
-from lirl.commands.train import lirl_config
+from lirl.cli import build_parser, main
+from lirl.commands.run_options import new_config
 from lirl.learners.config import EncoderConfig, SACConfig
 from lirl.learners.lirl.agent import LIRL
 from lirl.learners.lirl.config import LIMConfig, LirlConfig
@@ -154,11 +154,18 @@ def test_observe_gives_priorities_from_coverage_rate_and_writes_memory() -> None
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--agent", "ppo", "--no-maer"], "--no-maer switch LIRL's parts; --agent ppo has none"),
-        (["--agent", "sac", "--fixed-n", "3"], "--agent sac has none"),
-        (["--agent", "mb-i", "--no-lim"], "mb-i is SAC with the imagination module only"),
-        (["--agent", "lirl", "--no-mspl", "--fixed-n", "2"], "cannot go with --no-mspl"),
-        (["--agent", "lirl", "--fixed-n", "9"], "lirl.fixed_n (9) must be ≤ lirl.horizon (5)"),
+        (
+            ["--agent", "mb-i", "--set", "lirl.lim=false"],
+            "mb-i is SAC with the imagination module only",
+        ),
+        (
+            ["--agent", "lirl", "--set", "lirl.mspl=false", "--set", "lirl.fixed_n=2"],
+            "needs MSPL on",
+        ),
+        (
+            ["--agent", "lirl", "--set", "lirl.fixed_n=9"],
+            "lirl.fixed_n (9) must be ≤ lirl.horizon (5)",
+        ),
     ],
 )
 def test_meaningless_flag_combinations_are_refused_in_one_line(
@@ -170,10 +177,14 @@ def test_meaningless_flag_combinations_are_refused_in_one_line(
     assert not (tmp_path / "run").exists()
 
 
-def test_flags_build_the_ablation_configs() -> None:
-    assert lirl_config("lirl", False, False, False, None) == LirlConfig()
-    assert lirl_config("lirl", True, True, False, 3) == LirlConfig(maer=False, lim=False, fixed_n=3)
-    assert lirl_config("mb-i", False, False, False, None) == LirlConfig(maer=False, mspl=False)
+def test_settings_build_the_ablation_configs() -> None:
+    def lirl_of(*argv: str) -> LirlConfig:
+        return new_config(build_parser().parse_args(["train", *argv])).lirl
+
+    assert lirl_of("--agent", "lirl") == LirlConfig()
+    ablation = ("--set", "lirl.maer=false", "--set", "lirl.lim=false", "--set", "lirl.fixed_n=3")
+    assert lirl_of("--agent", "lirl", *ablation) == LirlConfig(maer=False, lim=False, fixed_n=3)
+    assert lirl_of("--agent", "mb-i") == LirlConfig(maer=False, mspl=False)
     with pytest.raises(ValueError, match="mb-i is SAC with the imagination module only"):
         RunConfig(agent="mb-i")
 
@@ -207,9 +218,30 @@ def test_lirl_train_runs_an_ablation_from_the_command_line(tmp_path: Path) -> No
     import json
 
     out = tmp_path / "run"
-    argv = ["train", "--agent", "lirl", "--no-lim", "--fixed-n", "3", "--scenario", FAKE_ID]
-    argv += ["--steps", "40", "--learning-starts", "20", "--batch-size", "16", "--out", str(out)]
-    assert main([*argv, "--eval-episodes", "0", "--no-progress"]) == 0
+    argv = [
+        "train",
+        "--agent",
+        "lirl",
+        "--set",
+        "lirl.lim=false",
+        "--set",
+        "lirl.fixed_n=3",
+        "--scenario",
+        FAKE_ID,
+    ]
+    argv += [
+        "--steps",
+        "40",
+        "--set",
+        "learning_starts=20",
+        "--set",
+        "sac.batch_size=16",
+        "--set",
+        "ddpg.batch_size=16",
+        "--out",
+        str(out),
+    ]
+    assert main([*argv, "--set", "eval_episodes=0", "--no-progress"]) == 0
     saved = json.loads((out / "config.json").read_text())
     assert saved["agent"] == "lirl"
     assert {k: saved["lirl"][k] for k in ("maer", "lim", "mspl", "fixed_n")} == {
@@ -222,8 +254,17 @@ def test_mb_i_trains_and_resumes_from_the_command_line(tmp_path: Path) -> None:
 
     out = tmp_path / "run"
     argv = ["train", "--agent", "mb-i", "--scenario", FAKE_ID, "--steps", "30"]
-    argv += ["--learning-starts", "20", "--batch-size", "16", "--out", str(out)]
-    assert main([*argv, "--eval-episodes", "0", "--no-progress"]) == 0
+    argv += [
+        "--set",
+        "learning_starts=20",
+        "--set",
+        "sac.batch_size=16",
+        "--set",
+        "ddpg.batch_size=16",
+        "--out",
+        str(out),
+    ]
+    assert main([*argv, "--set", "eval_episodes=0", "--no-progress"]) == 0
     saved = json.loads((out / "config.json").read_text())
     assert (saved["agent"], saved["lirl"]["maer"], saved["lirl"]["lim"]) == ("mb-i", False, True)
     assert main(["train", "--resume", str(out), "--steps", "40", "--no-progress"]) == 0
@@ -271,13 +312,32 @@ def test_a_resume_refuses_a_component_flag_that_would_change_the_saved_agent(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out = tmp_path / "run"
-    argv = ["train", "--agent", "lirl", "--no-lim", "--scenario", FAKE_ID, "--steps", "40"]
-    argv += ["--learning-starts", "20", "--batch-size", "16", "--eval-episodes", "0"]
+    argv = [
+        "train",
+        "--agent",
+        "lirl",
+        "--set",
+        "lirl.lim=false",
+        "--scenario",
+        FAKE_ID,
+        "--steps",
+        "40",
+    ]
+    argv += [
+        "--set",
+        "learning_starts=20",
+        "--set",
+        "sac.batch_size=16",
+        "--set",
+        "ddpg.batch_size=16",
+        "--set",
+        "eval_episodes=0",
+    ]
     assert main([*argv, "--no-progress", "--out", str(out)]) == 0
     capsys.readouterr()
-    assert main(["train", "--resume", str(out), "--no-mspl", "--no-progress"]) == 2
+    assert main(["train", "--resume", str(out), "--set", "lirl.mspl=false", "--no-progress"]) == 2
     err = capsys.readouterr().err
-    assert "--no-mspl" in err and err.count("\n") == 1
+    assert "--set lirl.mspl" in err and err.count("\n") == 1
 
 
 def test_a_lirl_run_stores_its_world_model_settings_and_an_older_run_keeps_its_schedule() -> None:

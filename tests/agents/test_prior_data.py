@@ -93,9 +93,9 @@ def test_training_with_prior_data_runs_and_refuses_ppo(
     run = train(config, tmp_path / "run")
     assert run.prior is not None and len(run.prior) > 20
     assert run.state.step == 40
-    code = main(["train", "--agent", "ppo", "--prior-data", "ba-star", "--steps", "10"])
+    code = main(["train", "--agent", "ppo", "--set", "prior_data.planner=ba-star", "--steps", "10"])
     assert code == 2
     assert "not ppo" in capsys.readouterr().err
-    code = main(["train", "--prior-data", "dijkstra", "--steps", "10"])
+    code = main(["train", "--set", "prior_data.planner=dijkstra", "--steps", "10"])
     assert code == 2
     assert "prior_data.planner must be one of" in capsys.readouterr().err

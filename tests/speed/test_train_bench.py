@@ -35,8 +35,9 @@ def tiny_room(directory: Path) -> Path:
 def small_run(room: Path) -> list[str]:
     return [
         "bench", "train", "--agent", "sac", "--map", str(room), "--meters-per-pixel", "0.075",
-        "--seconds", "3", "--envs", "4", "--update-every", "4", "--batch-size", "8",
-        "--learning-starts", "16", "--conv-channels", "4", "--feature-dim", "16", "--json",
+        "--seconds", "3", "--envs", "4", "--set", "update_every=4", "--set", "sac.batch_size=8",
+        "--set", "learning_starts=16", "--set", "encoder.conv_channels=4",
+        "--set", "encoder.feature_dim=16", "--json",
     ]  # fmt: skip
 
 
@@ -60,7 +61,7 @@ def test_bench_train_refuses_a_run_too_short_to_update(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     args = small_run(tiny_room(tmp_path))
-    args[args.index("--learning-starts") + 1] = "100000000"
+    args[args.index("learning_starts=16")] = "learning_starts=100000000"
     args[args.index("--seconds") + 1] = "0.5"
     assert main(args) == 2
     assert "no update ran" in capsys.readouterr().err

@@ -12,7 +12,7 @@ import pytest
 
 import lirl  # noqa: F401  (registers the ids)
 from lirl.cli import build_parser, main
-from lirl.commands.train import build_config
+from lirl.commands.run_options import new_config
 from lirl.world.config import TIME_CAP_FACTOR, TIME_CAP_FLOOR, EnvConfig
 from lirl.world.overrides import PRESETS, build_env_config, parse_setting, read_config_file
 from lirl.world.scenarios import scenario_config
@@ -24,7 +24,7 @@ def world_of(argv: list[str]) -> EnvConfig:
     """The world ``lirl train ARGV`` would train in, read back from ``env.unwrapped``."""
     from lirl.runs.factory import make_env
 
-    env = make_env(build_config(build_parser().parse_args(["train", *argv])))
+    env = make_env(new_config(build_parser().parse_args(["train", *argv])))
     try:
         env.reset(seed=0)
         config = env.unwrapped.config  # type: ignore[attr-defined]
@@ -35,15 +35,16 @@ def world_of(argv: list[str]) -> EnvConfig:
 
 
 def test_set_config_coverage_and_preset_reach_the_world(room_file: Path, tmp_path: Path) -> None:
-    (tmp_path / "world.toml").write_text(
-        "[robot]\nradius = 0.25\ntool_radius = 0.2\n\n[episode]\nmax_stall_time = 99.0\n"
+    (tmp_path / "run.toml").write_text(
+        f'[world]\nmap_path = "{room_file}"\nmeters_per_pixel = 0.1\npreset = "rl-cpp"\n'
+        "[world.robot]\nradius = 0.25\ntool_radius = 0.2\n"
+        "[world.episode]\nmax_stall_time = 99.0\n"
     )
     config = world_of(
         [
-            "--map", str(room_file), "--meters-per-pixel", "0.1", "--preset", "rl-cpp",
-            "--config", str(tmp_path / "world.toml"), "--coverage", "exploration",
-            "--set", "lidar.max_range=5.5", "--set", "robot.max_angular_speed=0.75",
-            "--set", "episode.goal_coverage=0.9",
+            "--config", str(tmp_path / "run.toml"), "--set", "world.coverage.mode=exploration",
+            "--set", "world.lidar.max_range=5.5", "--set", "world.robot.max_angular_speed=0.75",
+            "--set", "world.episode.goal_coverage=0.9",
         ]
     )  # fmt: skip
     assert config.robot.radius == 0.25 and config.robot.tool_radius == 0.2  # file over preset
@@ -88,7 +89,7 @@ def test_train_stores_the_absolute_map_path(
 ) -> None:
     np.save(tmp_path / "room.npy", walled_room())
     monkeypatch.chdir(tmp_path)
-    run = build_config(
+    run = new_config(
         build_parser().parse_args(["train", "--map", "room.npy", "--meters-per-pixel", "0.1"])
     )
     assert run.env_kwargs["config"]["map_path"] == str(tmp_path / "room.npy")

@@ -19,7 +19,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     env.add_argument("--repeats", type=int, default=3, help="timed runs; the median is reported")
     env.add_argument("--json", action="store_true", help="print one JSON object")
     env.set_defaults(func=run_env)
-    from lirl.commands.train import add_run_arguments
+    from lirl.commands.run_options import add_run_arguments
 
     train = targets.add_parser(
         "train", help="env steps/s, updates/s and FLOP rate of the real training loop"
@@ -58,11 +58,11 @@ def _print(result: dict[str, Any], as_json: bool) -> None:
 def run_train(args: argparse.Namespace) -> int:
     if not args.seconds > 0:
         raise ValueError(f"--seconds must be positive, got {args.seconds}")
-    from lirl.commands.train import build_config
+    from lirl.commands.run_options import new_config
     from lirl.speed.train_speed import run
 
     result = run(
-        build_config(args),
+        new_config(args),
         args.seconds,
         prefill_steps=args.prefill,
         world_model_steps=args.world_model_warmup,

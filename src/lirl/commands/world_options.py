@@ -1,4 +1,4 @@
-"""The world options ``lirl eval`` and ``lirl train`` share: preset, config file, coverage, --set.
+"""The world options of ``lirl eval``: preset, world file, coverage, --set.
 
 The parsing and validation live in :mod:`lirl.world.overrides`; this module only
 declares the arguments and hands them over.
@@ -19,7 +19,7 @@ def add_world_options(parser: argparse.ArgumentParser) -> None:
         "--preset", choices=sorted(PRESETS), help=f"a named robot or sensor ({presets})"
     )
     parser.add_argument(
-        "--config",
+        "--world-file",
         type=Path,
         metavar="FILE",
         help="TOML file of world overrides, e.g. [robot] radius = 0.2 (TOML only: PyYAML is "
@@ -52,12 +52,8 @@ def world_from_flags(args: argparse.Namespace, scenario: str | None) -> Any:
         map_path=args.map,
         meters_per_pixel=args.meters_per_pixel,
         preset=args.preset,
-        config_file=args.config,
+        config_file=args.world_file,
         coverage=args.coverage,
         settings=args.settings,
     )
     return effective_config(config)
-
-
-def uses_world_options(args: argparse.Namespace) -> bool:
-    return bool(args.preset or args.config or args.coverage or args.settings)

@@ -23,9 +23,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from lirl.learners.config import SACConfig
 from lirl.learners.sac import SAC
 from lirl.runs.checkpoint import load_checkpoint, refused_unless_it_fits, restore_from
-from lirl.runs.config import RunConfig, config_from_dict
+from lirl.runs.config import LIRL_AGENTS, RunConfig, config_from_dict, with_changes
 from lirl.runs.errors import CheckpointError
 from lirl.runs.pretrained import PREFIX, pretrained_policy
 from lirl.world.config import path_value
@@ -43,6 +44,25 @@ def source_settings(source: str) -> dict[str, Any]:
     checkpoint, state = _saved_state(source)
     saved = _saved_config(checkpoint, state)
     return {key: path_value(saved, key) for key in SHAPELESS_SETTINGS}
+
+
+def with_source_settings(config: RunConfig) -> RunConfig:
+    """A new run's config with the networks' settings its ``init_from`` weights come with.
+
+    Prior data sets its own (LayerNorm critics); ``sac.initial_alpha`` goes only with a
+    fresh α, so a checkpoint source, which brings its own, refuses one that was changed.
+    """
+    if config.init_from is None:
+        return config
+    fresh_alpha = config.init_from.startswith(PREFIX) or config.agent not in ("sac", *LIRL_AGENTS)
+    if not fresh_alpha and config.sac.initial_alpha != SACConfig().initial_alpha:
+        raise ValueError(
+            f"sac.initial_alpha: init_from {config.init_from} brings its own α with the "
+            "whole agent; sac.initial_alpha goes with a fresh run or pretrained:NAME"
+        )
+    if config.prior_data is not None:
+        return config
+    return with_changes(config, source_settings(config.init_from))
 
 
 def load_initial_weights(agent: Any, config: RunConfig) -> None:

@@ -243,6 +243,13 @@ def apply_overrides(config: EnvConfig, values: Mapping[str, Any]) -> EnvConfig:
     return replace_paths(config, values)
 
 
+def apply_preset(config: EnvConfig, name: str) -> EnvConfig:
+    """``config`` with a named robot or sensor (:data:`PRESETS`)."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; choose one of {sorted(PRESETS)}")
+    return replace_paths(config, PRESETS[name].values)
+
+
 def build_env_config(
     *,
     scenario: str | None = None,
