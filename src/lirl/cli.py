@@ -21,6 +21,7 @@ COMMAND_MODULES = (
     "lirl.commands.bench",
     "lirl.commands.train",
     "lirl.commands.config",
+    "lirl.commands.experiment",
     "lirl.commands.eval",
     "lirl.commands.render",
     "lirl.commands.plot",

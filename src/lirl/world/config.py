@@ -302,6 +302,9 @@ class EnvConfig:
     episode: EpisodeConfig = field(default_factory=EpisodeConfig)
     changes: tuple[ObstacleChange, ...] = ()
     max_map_cells: int = MAX_MAP_CELLS
+    # Side of a generated scenario map in metres; None: its family's (office 50, warehouse
+    # 100, outdoor 200 m, §4.1). Smaller worlds of the same generator, for small budgets.
+    map_size: float | None = None
 
     def __post_init__(self) -> None:
         if self.map_path is None:
@@ -333,6 +336,8 @@ class EnvConfig:
             and self.max_map_cells > 0,
             f"max_map_cells must be a positive integer, got {self.max_map_cells!r}",
         )
+        if self.map_size is not None:
+            _positive("map_size", self.map_size)
 
     @property
     def swath_width(self) -> float:

@@ -93,6 +93,7 @@ class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
             int(self.np_random.integers(2**31)),
             config.cell_size,
             config.max_map_cells,
+            config.map_size,
         )
         start = (options or {}).get("start_pose", config.start_pose)
         self._world = World(config, truth, start, self.np_random)
@@ -226,7 +227,11 @@ def fixed_map(config: EnvConfig) -> GroundTruthMap | None:
         )
     if config.map_seed is not None:
         return _cached_scenario_map(
-            config.scenario, config.map_seed, config.cell_size, config.max_map_cells
+            config.scenario,
+            config.map_seed,
+            config.cell_size,
+            config.max_map_cells,
+            config.map_size,
         )
     return None
 
@@ -240,8 +245,10 @@ def _cached_file_map(
 
 
 @functools.lru_cache(maxsize=4)
-def _cached_scenario_map(name: str, seed: int, cell: float, max_cells: int) -> GroundTruthMap:
-    return scenarios.generate(name, seed, cell, max_cells)
+def _cached_scenario_map(
+    name: str, seed: int, cell: float, max_cells: int, size: float | None
+) -> GroundTruthMap:
+    return scenarios.generate(name, seed, cell, max_cells, size)
 
 
 def time_cap(config: EnvConfig, truth_map: GroundTruthMap) -> float:

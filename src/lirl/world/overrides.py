@@ -27,7 +27,7 @@ from typing import Any, Literal
 from lirl.world.config import SECTIONS, EnvConfig, ObstacleChange, path_value, replace_paths
 from lirl.world.scenarios import scenario_config
 
-TOP_LEVEL = ("cell_size", "map_seed", "start_pose", "max_map_cells")
+TOP_LEVEL = ("cell_size", "map_seed", "start_pose", "max_map_cells", "map_size")
 """Top-level fields an override may set; the map itself comes from ``--scenario`` or ``--map``,
 and ``changes`` only from a config file (a list of tables)."""
 

@@ -269,6 +269,7 @@ class Scenario:
     generate: Callable[[np.random.Generator, float, float], GroundTruthMap]
     config: EnvConfig
     size: float  # metres a side
+    min_size: float  # the smallest side its generator draws a sensible map on
 
 
 def _presets() -> dict[str, Scenario]:
@@ -302,9 +303,9 @@ def _presets() -> dict[str, Scenario]:
         episode=EpisodeConfig(dt=0.5, max_time=7200.0, max_stall_time=300.0),
     )
     return {
-        "office": Scenario(generate_office, office, 50.0),
-        "warehouse": Scenario(generate_warehouse, warehouse, 100.0),
-        "outdoor": Scenario(generate_outdoor, outdoor, 200.0),
+        "office": Scenario(generate_office, office, 50.0, 14.0),
+        "warehouse": Scenario(generate_warehouse, warehouse, 100.0, 20.0),
+        "outdoor": Scenario(generate_outdoor, outdoor, 200.0, 45.0),
     }
 
 
@@ -317,12 +318,25 @@ def preset(name: str) -> EnvConfig:
     return SCENARIOS[name].config
 
 
-def generate(name: str, seed: int, cell: float, max_cells: int = MAX_MAP_CELLS) -> GroundTruthMap:
-    """The map of scenario ``name`` drawn with ``seed`` at ``cell`` metres per cell."""
+def generate(
+    name: str,
+    seed: int,
+    cell: float,
+    max_cells: int = MAX_MAP_CELLS,
+    size: float | None = None,
+) -> GroundTruthMap:
+    """The map of scenario ``name`` drawn with ``seed`` at ``cell`` metres per cell, ``size``
+    metres a side (default: the family's own)."""
     scenario = SCENARIOS[name]
-    side = round(scenario.size / cell)
+    metres = scenario.size if size is None else size
+    if metres < scenario.min_size:
+        raise ValueError(
+            f"map_size {metres} m is too small for the {name} generator: give at least "
+            f"{scenario.min_size} m"
+        )
+    side = round(metres / cell)
     check_map_size(f"the {name} map at cell_size {cell} m", (side, side), max_cells)
-    return scenario.generate(np.random.default_rng(seed), cell, scenario.size)
+    return scenario.generate(np.random.default_rng(seed), cell, metres)
 
 
 def scenario_config(name: str, **overrides: Any) -> EnvConfig:

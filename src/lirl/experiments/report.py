@@ -1,0 +1,552 @@
+"""The experiment report: the paper's tables and figures from the trials, beside the paper's.
+
+``lirl experiment report DIR`` reads what ``lirl experiment run`` left in ``DIR`` and writes
+``report.md`` (figures as PNG beside it) and, with ``--html``, one self-contained
+``report.html``. Every number is computed here from the trials' evaluation files; each
+claim of the paper gets a verdict the numbers decide (holds, does not hold, inconclusive
+at this scale) with the reason. Nothing is written by hand.
+
+Statistics: a metric's mean and 95 % interval pool seeds × evaluation episodes (n is
+stated; a Student-t interval, so few values give a wide one); time to 95 % averages the
+episodes that reached it and says how many did. A comparison holds when the intervals of
+the two agents do not overlap, fails when they do not overlap the other way, and is
+inconclusive otherwise.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lirl.evaluation.metrics import summarize
+from lirl.evaluation.report import save_figure
+from lirl.experiments.learning_curve import read_run, smoothed
+from lirl.experiments.spec import WORLD_NAMES, Experiment, load_experiment, load_scale
+from lirl.experiments.trial import RESULT
+
+METRICS = {  # name → (label, better)
+    "coverage": ("coverage %", "higher"),
+    "t95_min": ("time to 95 % (min)", "lower"),
+    "path_efficiency": ("path efficiency (m²/m)", "higher"),
+    "collisions_per_min": ("collisions / min", "lower"),
+}
+MODES = {"mean": "mean action", "sampled": "sampled actions", "planner": "planner"}
+
+
+@dataclass(frozen=True)
+class Stat:
+    """A pooled metric: mean ± half-width over n values; ``missing`` never reached it."""
+
+    mean: float
+    half: float
+    n: int
+    missing: int = 0
+
+    @classmethod
+    def of(cls, values: Iterable[float | None]) -> Stat:
+        v = [math.nan if x is None else float(x) for x in values]
+        s = summarize(v)
+        return cls(s.mean, s.ci95, s.n, s.missing)
+
+    def text(self, digits: int = 1) -> str:
+        if self.n == 0:
+            return f"not reached (0 of {self.missing})"
+        core = f"{self.mean:.{digits}f} ± {self.half:.{digits}f}"
+        return core + (f" ({self.n} of {self.n + self.missing})" if self.missing else "")
+
+    @property
+    def low(self) -> float:
+        return self.mean - self.half
+
+    @property
+    def high(self) -> float:
+        return self.mean + self.half
+
+
+class Trials:
+    """The finished trials of an experiment folder and their evaluation episodes."""
+
+    def __init__(self, out: Path) -> None:
+        self.out = out
+        manifest = out / "experiment.json"
+        if not manifest.is_file():
+            raise ValueError(f"{out}: no experiment.json, so no `lirl experiment run` wrote here")
+        self.manifest = json.loads(manifest.read_text())
+        self.results: dict[str, dict[str, Any]] = {}
+        for trial_id in self.manifest["trials"]:
+            path = out / "trials" / trial_id / RESULT
+            if path.is_file():
+                self.results[trial_id] = json.loads(path.read_text())
+        if not self.results:
+            raise ValueError(f"{out}: no finished trial yet (run `lirl experiment run` first)")
+
+    def of(self, variant: str, world: str) -> list[dict[str, Any]]:
+        return [r for r in self.results.values() if r["variant"] == variant and r["world"] == world]
+
+    def episodes(self, result: dict[str, Any], key: str) -> list[dict[str, Any]]:
+        path = self.out / "trials" / result["id"] / f"eval_{key}.json"
+        return json.loads(path.read_text())["episodes"] if path.is_file() else []
+
+    def pooled(self, variant: str, world: str, key: str) -> list[dict[str, Any]]:
+        return [e for r in self.of(variant, world) for e in self.episodes(r, key)]
+
+
+def stat(episodes: list[dict[str, Any]], metric: str) -> Stat:
+    return Stat.of(e.get(metric) for e in episodes)
+
+
+def compare(a: Stat, b: Stat, better: str) -> str:
+    """'holds' when a beats b with intervals apart, 'fails' when b beats a, else 'inconclusive'
+    (always with fewer than two values a side: one value has no interval)."""
+    if a.n < 2 or b.n < 2:
+        return "inconclusive"
+    a_wins = a.high < b.low if better == "lower" else a.low > b.high
+    b_wins = b.high < a.low if better == "lower" else b.low > a.high
+    return "holds" if a_wins else "fails" if b_wins else "inconclusive"
+
+
+def change(a: Stat, b: Stat) -> str:
+    """a relative to b, in per cent."""
+    if a.n == 0 or b.n == 0 or b.mean == 0:
+        return "n/a"
+    return f"{100.0 * (a.mean - b.mean) / abs(b.mean):+.1f} %"
+
+
+class Report:
+    """Sections of Markdown and the figures they embed."""
+
+    def __init__(self, trials: Trials, figures: Path) -> None:
+        self.trials = trials
+        self.figures = figures
+        self.lines: list[str] = []
+        self.images: list[Path] = []
+
+    def add(self, *lines: str) -> None:
+        self.lines.extend(lines)
+
+    def figure(self, fig: Any, name: str, caption: str) -> None:
+        path = save_figure(fig, self.figures / f"{name}.png")
+        self.images.append(path)
+        self.add(f"![{caption}]({path.parent.name}/{path.name})", "")
+
+    def markdown(self) -> str:
+        return "\n".join(self.lines) + "\n"
+
+
+def write_report(out: Path, html: bool = False) -> list[Path]:
+    """Write ``report.md`` (and ``report.html``) for the experiment folder ``out``."""
+    trials = Trials(out)
+    experiment = load_experiment(trials.manifest["experiment"])
+    scale = trials.manifest["scale"]
+    report = Report(trials, out / "figures")
+    report.add(f"# {experiment.title}", "")
+    report.add(f"Scale **{scale}**: {load_scale(scale)['about']}", "")
+    report.add(f"{len(trials.results)} of {len(trials.manifest['trials'])} trials finished.", "")
+    for part in experiment.parts or (experiment,):
+        section = SECTIONS.get(part.name)
+        if section is not None:
+            section(report, part)
+    _wall_clock(report)
+    _footer(report)
+    written = [out / "report.md"]
+    written[0].write_text(report.markdown())
+    if html:
+        written.append(_html(report, out / "report.html"))
+    return written
+
+
+def _verdict(report: Report, claim: dict[str, Any], outcome: str, reason: str) -> None:
+    word = {"holds": "Holds", "fails": "Does not hold", "inconclusive": "Inconclusive"}[outcome]
+    report.add(f"**Claim: {claim['text']}.** {word} at this scale: {reason}", "")
+
+
+def _table2(report: Report, part: Experiment) -> None:
+    trials = report.trials
+    report.add("## Table 2: every agent on Map1–3", "")
+    report.add(
+        "Mean ± 95 % interval over seeds × evaluation episodes (n per cell: "
+        "seeds × episodes; planners: episodes). The paper's figure follows in brackets where "
+        "its text gives one.",
+        "",
+    )
+    header = "| map | agent | actions | " + " | ".join(m[0] for m in METRICS.values()) + " |"
+    report.add(header, "|" + "---|" * (3 + len(METRICS)))
+    agents = [*part.variants, *part.planners]
+    for world in part.worlds:
+        for agent in agents:
+            for key in ("mean", "sampled") if agent in part.variants else ("planner",):
+                episodes = trials.pooled(agent, world, key)
+                if not episodes:
+                    continue
+                cells = []
+                for metric in METRICS:
+                    digits = 2 if metric in ("path_efficiency", "collisions_per_min") else 1
+                    cell = stat(episodes, metric).text(digits)
+                    paper = part.paper.get(world, {}).get(agent, {}).get(metric)
+                    cells.append(
+                        cell + (f" [{paper}]" if paper is not None and key != "sampled" else "")
+                    )
+                report.add(
+                    f"| {WORLD_NAMES[world]} | {agent} | {MODES[key]} | " + " | ".join(cells) + " |"
+                )
+    report.add("")
+    for claim in part.claims:
+        if claim["kind"] == "best":
+            _claim_best(report, part, claim)
+        elif claim["kind"] == "less":
+            _claim_less(report, part, claim)
+
+
+def _claim_best(report: Report, part: Experiment, claim: dict[str, Any]) -> None:
+    agent, trials = claim["agent"], report.trials
+    outcomes: list[str] = []
+    beaten_by: list[str] = []
+    for world in part.worlds:
+        mine = trials.pooled(agent, world, "mean")
+        for other in [*part.variants, *part.planners]:
+            if other == agent:
+                continue
+            key = "mean" if other in part.variants else "planner"
+            theirs = trials.pooled(other, world, key)
+            for metric, (_, better) in METRICS.items():
+                outcome = compare(stat(mine, metric), stat(theirs, metric), better)
+                outcomes.append(outcome)
+                if outcome == "fails":
+                    beaten_by.append(f"{other} on {WORLD_NAMES[world]} ({METRICS[metric][0]})")
+    if not outcomes:
+        _verdict(report, claim, "inconclusive", "no finished trials to compare")
+    elif beaten_by:
+        shown = "; ".join(beaten_by[:6]) + ("; …" if len(beaten_by) > 6 else "")
+        _verdict(report, claim, "fails", f"{len(beaten_by)} comparisons go against it: {shown}.")
+    elif all(o == "holds" for o in outcomes):
+        _verdict(report, claim, "holds", "every comparison has its interval clear of the other's.")
+    else:
+        unsettled = sum(o == "inconclusive" for o in outcomes)
+        _verdict(
+            report,
+            claim,
+            "inconclusive",
+            f"none goes against it, but {unsettled} of {len(outcomes)} comparisons have "
+            "overlapping intervals.",
+        )
+
+
+def _claim_less(report: Report, part: Experiment, claim: dict[str, Any]) -> None:
+    metric, trials = claim["metric"], report.trials
+    found = []
+    outcomes = []
+    for world, paper in claim.get("paper", {}).items():
+        if world not in part.worlds:
+            continue
+        a = stat(trials.pooled(claim["agent"], world, "mean"), metric)
+        b = stat(trials.pooled(claim["against"], world, "mean"), metric)
+        outcomes.append(compare(a, b, "lower"))
+        found.append(f"{WORLD_NAMES[world]} {change(a, b)} (paper {paper:+.1f} %)")
+    outcome = _combine(outcomes)
+    _verdict(
+        report,
+        claim,
+        outcome,
+        f"{claim['agent']} against {claim['against']}, "
+        f"{METRICS[metric][0]}: " + "; ".join(found) + ".",
+    )
+
+
+def _combine(outcomes: list[str]) -> str:
+    if not outcomes or "inconclusive" in outcomes and "fails" not in outcomes:
+        return "inconclusive"
+    return "fails" if "fails" in outcomes else "holds"
+
+
+def _fig4(report: Report, part: Experiment) -> None:
+    import matplotlib.pyplot as plt
+
+    trials = report.trials
+    world = part.worlds[0]
+    report.add(f"## Fig. 4: learning curves on {WORLD_NAMES[world]}", "")
+    report.add(
+        "Coverage of each training episode (sampled actions, as trained), smoothed over 5 "
+        "episodes; the line is the mean over seeds and the band one standard deviation.",
+        "",
+    )
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    reached: dict[str, list[float | None]] = {}
+    for variant in part.variants:
+        curves = [
+            read_run(trials.out / "trials" / r["id"] / "run", variant)
+            for r in trials.of(variant, world)
+        ]
+        curves = [c for c in curves if len(c.steps)]
+        if not curves:
+            continue
+        reached[variant] = [_first_at(smoothed(c.coverage_pct, 5), 90.0) for c in curves]
+        for axis, xs in ((axes[0], "episodes"), (axes[1], "steps")):
+            _band(axis, curves, xs, variant)
+    for axis, label in zip(axes, ("training episode", "env steps"), strict=True):
+        axis.set_xlabel(label)
+        axis.set_ylabel("coverage %")
+        axis.axhline(90.0, color="grey", lw=0.8, ls="--")
+        if reached:
+            axis.legend(fontsize=8)
+    if not reached:
+        report.add("No training episode finished within this scale's budget: no curve to draw.", "")
+        plt.close(fig)
+    else:
+        report.figure(fig, "fig4_learning_curves", f"learning curves on {WORLD_NAMES[world]}")
+    report.add("| agent | first episode at 90 % (per seed) | paper |", "|---|---|---|")
+    for variant, firsts in reached.items():
+        paper = part.paper.get(world, {}).get(variant, {}).get("episodes_to_90", "")
+        shown = ", ".join("not reached" if f is None else str(int(f)) for f in firsts)
+        report.add(f"| {variant} | {shown} | {paper} |")
+    report.add("")
+    for claim in part.claims:
+        mine, theirs = reached.get(claim["agent"], []), reached.get(claim["against"], [])
+        if not mine or not theirs:
+            _verdict(report, claim, "inconclusive", "an agent has no finished training episode")
+            continue
+        a = [math.inf if f is None else f for f in mine]
+        b = [math.inf if f is None else f for f in theirs]
+        if all(math.isinf(x) for x in a + b):
+            _verdict(
+                report,
+                claim,
+                "inconclusive",
+                "neither reaches 90 % within this scale's budget: the claim is not tested.",
+            )
+        elif max(a) < min(b):
+            _verdict(
+                report,
+                claim,
+                "holds",
+                f"every {claim['agent']} seed gets there before every {claim['against']} seed.",
+            )
+        elif max(b) < min(a):
+            _verdict(report, claim, "fails", f"every {claim['against']} seed gets there first.")
+        else:
+            _verdict(report, claim, "inconclusive", "the seeds of the two interleave.")
+
+
+def _first_at(values: np.ndarray, level: float) -> float | None:
+    above = np.flatnonzero(values >= level)
+    return float(above[0] + 1) if above.size else None
+
+
+def _band(axis: Any, curves: list[Any], xs: str, label: str) -> None:
+    length = min(len(c.steps) for c in curves)
+    ys = np.stack([smoothed(c.coverage_pct, 5)[:length] for c in curves])
+    x = (
+        np.arange(1, length + 1)
+        if xs == "episodes"
+        else np.mean([c.steps[:length] for c in curves], axis=0)
+    )
+    mean, std = ys.mean(axis=0), ys.std(axis=0)
+    (line,) = axis.plot(x, mean, label=f"{label} (n={len(curves)})")
+    axis.fill_between(x, mean - std, mean + std, color=line.get_color(), alpha=0.2)
+
+
+def _fig5(report: Report, part: Experiment) -> None:
+    import matplotlib.pyplot as plt
+
+    trials = report.trials
+    world = part.worlds[0]
+    report.add(f"## Fig. 5: obstacles changing mid-episode on {WORLD_NAMES[world]}", "")
+    times = sorted(
+        {c.time / 60.0 for r in trials.results.values() if r["world"] == world for c in _changes(r)}
+    )
+    report.add(
+        "Mean coverage over time with the changes (solid) and without (dashed), same map "
+        "and seeds; changes at " + ", ".join(f"{t:.1f}" for t in times) + " min. Kept: final "
+        "coverage with the changes over final coverage without, per cent.",
+        "",
+    )
+    fig, axis = plt.subplots(figsize=(8, 4.5))
+    report.add(
+        "| agent | actions | coverage without | coverage with | kept | paper |",
+        "|---|---|---|---|---|---|",
+    )
+    kept: dict[str, Stat] = {}
+    for agent in [*part.variants, *part.planners]:
+        for key in ("mean", "sampled") if agent in part.variants else ("planner",):
+            plain = trials.pooled(agent, world, key)
+            changed = trials.pooled(agent, world, f"{key}_changed")
+            if not plain or not changed:
+                continue
+            ratios = [
+                100.0 * c["coverage"] / p["coverage"] if p["coverage"] else math.nan
+                for p, c in zip(plain, changed, strict=True)
+            ]
+            share = Stat.of(ratios)
+            paper = (
+                part.paper.get(world, {}).get(agent, {}).get("kept", "") if key != "sampled" else ""
+            )
+            report.add(
+                f"| {agent} | {MODES[key]} | {stat(plain, 'coverage').text()} | "
+                f"{stat(changed, 'coverage').text()} | {share.text()} | {paper} |"
+            )
+            if key == "sampled":
+                continue
+            kept[agent] = share
+            (line,) = axis.plot(*_mean_curve(changed), label=agent)
+            axis.plot(*_mean_curve(plain), color=line.get_color(), ls="--", lw=0.8)
+    for t in times:
+        axis.axvline(t, color="grey", lw=0.8)
+    axis.set_xlabel("minutes")
+    axis.set_ylabel("coverage %")
+    axis.legend(fontsize=8)
+    report.add("")
+    report.figure(fig, "fig5_changes", "coverage before and after the changes")
+    for claim in part.claims:
+        a, b = kept.get(claim["agent"]), kept.get(claim["against"])
+        if a is None or b is None:
+            _verdict(report, claim, "inconclusive", "an agent's trials are missing")
+            continue
+        outcome = compare(a, b, "higher")
+        _verdict(
+            report,
+            claim,
+            outcome,
+            f"{claim['agent']} keeps {a.text()} %, {claim['against']} {b.text()} %.",
+        )
+
+
+def _changes(result: dict[str, Any]) -> list[Any]:
+    from lirl.world.config import ObstacleChange
+
+    return [
+        ObstacleChange(**{**c, "geometry": tuple(c["geometry"])})
+        for c in result["protocol"].get("changes", ())
+    ]
+
+
+def _mean_curve(episodes: list[dict[str, Any]]) -> tuple[np.ndarray, np.ndarray]:
+    """Coverage (per cent) against minutes, averaged over episodes on a shared time grid."""
+    end = max(c[-1][0] for e in episodes for c in [e["curve"]])
+    grid = np.linspace(0.0, end, 200)
+    ys = [
+        np.interp(grid, [p[0] for p in e["curve"]], [100.0 * p[1] for p in e["curve"]])
+        for e in episodes
+    ]
+    return grid, np.mean(ys, axis=0)
+
+
+def _table3(report: Report, part: Experiment) -> None:
+    trials = report.trials
+    world = part.worlds[0]
+    base = "lirl"
+    report.add(f"## Table 3: ablations on {WORLD_NAMES[world]}", "")
+    report.add(
+        "Each variant against full LIRL with the mean action: the change of its pooled mean, "
+        "per cent (the paper's in brackets); below, each metric with its interval.",
+        "",
+    )
+    report.add(
+        "| variant | Δ time to 95 % | Δ collisions / min | Δ path efficiency | Δ coverage |",
+        "|---|---|---|---|---|",
+    )
+    full = trials.pooled(base, world, "mean")
+    longer: list[str] = []
+    for variant in part.variants:
+        if variant == base:
+            continue
+        mine = trials.pooled(variant, world, "mean")
+        if not mine or not full:
+            continue
+        paper = part.paper.get(world, {}).get(variant, {})
+        cells = []
+        for metric, key in (
+            ("t95_min", "t95_change"),
+            ("collisions_per_min", "collisions_change"),
+            ("path_efficiency", "path_efficiency_change"),
+            ("coverage", None),
+        ):
+            cell = change(stat(mine, metric), stat(full, metric))
+            if key and key in paper:
+                cell += f" [{paper[key]:+.1f} %]"
+            cells.append(cell)
+        longer.append(compare(stat(mine, "t95_min"), stat(full, "t95_min"), "higher"))
+        report.add(f"| {variant} | " + " | ".join(cells) + " |")
+    report.add("")
+    report.add(
+        "| variant | " + " | ".join(m[0] for m in METRICS.values()) + " |",
+        "|" + "---|" * (1 + len(METRICS)),
+    )
+    for variant in part.variants:
+        episodes = trials.pooled(variant, world, "mean")
+        if episodes:
+            report.add(
+                f"| {variant} | " + " | ".join(stat(episodes, m).text(2) for m in METRICS) + " |"
+            )
+    report.add("")
+    for claim in part.claims:
+        reached = stat(full, "t95_min").n
+        if not longer or reached == 0:
+            _verdict(
+                report,
+                claim,
+                "inconclusive",
+                "full LIRL does not reach 95 % coverage at this scale, so no time to 95 % "
+                "is there to lengthen.",
+            )
+            continue
+        _verdict(
+            report,
+            claim,
+            _combine(longer),
+            f"{longer.count('holds')} of {len(longer)} ablations take longer with intervals apart.",
+        )
+
+
+def _wall_clock(report: Report) -> None:
+    report.add("## Wall-clock and throughput", "")
+    report.add("| trial | env steps | training seconds | env steps / s |", "|---|---|---|---|")
+    for result in report.trials.results.values():
+        training = result.get("training") or {}
+        if training:
+            report.add(
+                f"| {result['id']} | {training['env_steps']} | "
+                f"{training['train_seconds']:.0f} | {training['steps_per_s']:.1f} |"
+            )
+    report.add("")
+
+
+def _footer(report: Report) -> None:
+    manifest = report.trials.manifest
+    runs = manifest.get("runs", [])
+    loads = ", ".join(f"{r['load']:.1f}" for r in runs)
+    report.add("---", "")
+    report.add(
+        f"Written by `lirl experiment report` from `lirl experiment run {manifest['experiment']} "
+        f"--scale {manifest['scale']}`; code {manifest['code']}; machine {manifest['machine']}; "
+        f"{len(runs)} run(s) of the command, 1-minute load at their start: {loads}."
+    )
+
+
+def _html(report: Report, path: Path) -> Path:
+    import markdown
+
+    text = report.markdown()
+    for image in report.images:
+        data = base64.b64encode(image.read_bytes()).decode()
+        text = text.replace(
+            f"({image.parent.name}/{image.name})", f"(data:image/png;base64,{data})"
+        )
+    body = markdown.markdown(text, extensions=["tables"])
+    style = (
+        "body{font-family:sans-serif;max-width:70em;margin:auto}"
+        "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 6px}"
+        "img{max-width:100%}"
+    )
+    path.write_text(
+        f"<!doctype html><meta charset=utf-8><title>lirl report</title><style>{style}</style>{body}"
+    )
+    return path
+
+
+SECTIONS = {"table2": _table2, "fig4": _fig4, "fig5": _fig5, "table3": _table3}

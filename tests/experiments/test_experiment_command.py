@@ -1,0 +1,80 @@
+"""`lirl experiment run all --scale smoke` runs through Ray, survives a kill without redoing
+finished trials, and `lirl experiment report` writes every table and figure of the paper."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from lirl.cli import main
+from lirl.experiments.spec import load_experiment, load_scale, trials
+from lirl.experiments.trial import RESULT
+
+LIRL = [sys.executable, "-m", "lirl.cli"]
+
+
+def test_every_experiment_has_a_grid_at_every_scale() -> None:
+    smoke = trials(load_experiment("all"), "smoke")
+    ids = [t.id for t in smoke]
+    assert len(ids) == len(set(ids))  # a shared trial runs once
+    assert {"lirl-warehouse-s0", "no-maer-warehouse-s0", "spiral-stc-outdoor"} <= set(ids)
+    outdoor = next(t for t in smoke if t.id == "lirl-outdoor-s0")
+    assert outdoor.protocol.changes  # Fig. 5's changes reach Table 2's Map3 trials
+    small = trials(load_experiment("table2"), "small")
+    assert {t.seed for t in small if t.trained} == {0, 1, 2}
+    assert all(t.config.total_steps == load_scale("small")["env_steps"] for t in small if t.config)
+    paper = trials(load_experiment("table3"), "paper", seeds=1)
+    assert all(t.config.env_kwargs["config"]["map_size"] is None for t in paper if t.config)
+
+
+def test_a_bad_name_or_scale_is_refused_before_ray_starts(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["experiment", "run", "table9", "--out", str(tmp_path / "x")]) == 2
+    assert "unknown experiment 'table9'" in capsys.readouterr().err
+    assert main(["experiment", "run", "all", "--scale", "huge", "--out", str(tmp_path / "x")]) == 2
+    assert "--scale must be one of" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+
+
+def _results(out: Path) -> dict[str, float]:
+    return {p.parent.name: p.stat().st_mtime_ns for p in (out / "trials").glob(f"*/{RESULT}")}
+
+
+@pytest.mark.slow
+def test_smoke_suite_is_killed_resumed_and_reported(tmp_path: Path) -> None:
+    out = tmp_path / "smoke"
+    argv = [*LIRL, "experiment", "run", "all", "--scale", "smoke", "--out", str(out), "--quiet"]
+    env = {**os.environ, "RAY_DEDUP_LOGS": "0"}
+    first = subprocess.Popen(argv, start_new_session=True, env=env, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL)  # fmt: skip
+    deadline = time.monotonic() + 240
+    while len(_results(out)) < 4 and time.monotonic() < deadline and first.poll() is None:
+        time.sleep(0.5)
+    os.killpg(first.pid, signal.SIGKILL)  # the command, its Ray and every trial worker
+    first.wait()
+    before = _results(out)
+    expected = [t.id for t in trials(load_experiment("all"), "smoke")]
+    assert 4 <= len(before) < len(expected), "the kill should land mid-experiment"
+    done = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    after = _results(out)
+    assert sorted(after) == sorted(expected)
+    assert all(after[k] == v for k, v in before.items())  # finished trials were not redone
+    assert main(["experiment", "report", str(out), "--html"]) == 0
+    text = (out / "report.md").read_text()
+    for heading in ("## Table 2", "## Fig. 4", "## Fig. 5", "## Table 3"):
+        assert heading in text
+    for agent in ("lirl", "sac", "ddpg", "ppo", "mb-i", "spiral-stc", "ba-star", "no-maer"):
+        assert f"| {agent} |" in text
+    assert text.count("**Claim:") == 6
+    assert "data:image/png;base64," in (out / "report.html").read_text()
+    manifest = json.loads((out / "experiment.json").read_text())
+    assert len(manifest["runs"]) == 2
