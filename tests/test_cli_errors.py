@@ -3,6 +3,7 @@ exit code 2 and one line on stderr naming the problem, never a traceback."""
 
 from __future__ import annotations
 
+import json
 import shutil
 from pathlib import Path
 
@@ -119,6 +120,30 @@ def test_bad_input_is_exit_code_2_and_one_line(
     # A refused command changes nothing in the run it names.
     assert sorted(p.name for p in (pendulum_run / "checkpoints").iterdir()) == before
     assert not (tmp_path / "x").exists()
+
+
+def test_a_best_checkpoint_not_written_yet_says_when_it_will_be(
+    pendulum_run: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    every = json.loads((pendulum_run / "config.json").read_text())["eval_every"]
+    best = pendulum_run / "checkpoints" / "best"
+    assert not best.exists()  # 200 steps: no periodic evaluation yet
+    for argv in (
+        ["eval", "--agent", str(best), "--scenario", "office", "--quiet"],
+        ["render", "--agent", str(best)],
+    ):
+        assert _exit_code(argv) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "unknown agent" not in err, err
+        assert f"{pendulum_run} has no best checkpoint yet" in err
+        assert f"first periodic evaluation, at step {every}" in err
+        assert f"every {every} steps" in err and "newest checkpoint is step 200" in err
+
+
+def test_eval_help_names_every_kind_of_agent(capsys: pytest.CaptureFixture[str]) -> None:
+    assert _exit_code(["eval", "--help"]) == 0
+    shown = " ".join(capsys.readouterr().out.split())
+    assert "pretrained:NAME" in shown and "run directory" in shown and "checkpoints/best" in shown
 
 
 def _exit_code(argv: list[str]) -> int | str | None:

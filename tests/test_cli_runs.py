@@ -119,3 +119,34 @@ def test_a_full_disk_stops_the_run_with_one_line_and_leaves_no_partial(
     assert err.count("\n") == 1 and "no space left on device" in err
     assert str(run / "checkpoints" / "step_0000000200") in err
     assert _steps(run) == ["step_0000000100"]  # the earlier checkpoint, and no partial
+
+
+def test_training_without_a_terminal_prints_plain_progress_lines(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """rich draws no bar off a terminal (a log file, CI): it stayed at "0/400" until the end."""
+    argv = ["train", "--scenario", "Pendulum-v1", "--steps", "200", "--set", "learning_starts=100"]
+    assert main([*argv, "--out", str(tmp_path / "run")]) == 0
+    err = capsys.readouterr().err.splitlines()
+    progress = [line for line in err if line.startswith("train ")]
+    assert progress[0].startswith("train 0/200 (0.0 %)")
+    assert progress[-1].startswith("train 200/200 (100.0 %)")
+
+
+def test_plain_progress_lines_come_at_a_steady_interval(monkeypatch: pytest.MonkeyPatch) -> None:
+    import io
+
+    from lirl.evaluation import progress
+    from lirl.runs.run_log import RunLog
+
+    now = [0.0]
+    monkeypatch.setattr(progress.time, "monotonic", lambda: now[0])
+    out = io.StringIO()
+    with RunLog(None, 400, 0, True, stream=out, terminal=False, plain_every_s=30.0) as log:
+        for step, seconds in ((100, 10.0), (200, 31.0), (300, 45.0), (350, 62.0), (400, 70.0)):
+            now[0] = seconds
+            log.tick(step)
+    lines = out.getvalue().splitlines()
+    shown = ["0/400", "200/400", "350/400", "400/400"]  # at 0 s, 31 s, 62 s and at the end
+    assert [line.split()[1] for line in lines] == shown
+    assert "steps/s" in lines[1] and "elapsed 0:00:31, about 0:00:31 left" in lines[1]

@@ -68,3 +68,29 @@ def test_a_resume_from_before_the_best_does_not_lower_it(
         resume=True,
     )
     assert _best_step(run_dir) == 20  # 0.9 still stands against the resumed run's 0.5 and 0.6
+
+
+def test_eval_records_the_checkpoint_it_loaded_not_the_run_directory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import json
+
+    from lirl.cli import main
+
+    world = walled_room(tmp_path)
+    _scripted(monkeypatch, [0.5, 0.2])
+    config = tiny_map_run(
+        world, total_steps=20, eval_every=10, checkpoint_every=10, eval_episodes=1
+    )
+    train(config, tmp_path / "run")
+    args = ["eval", "--map", str(world.map_path), "--meters-per-pixel", "0.075", "--episodes"]
+    args += ["1", "--max-steps", "3", "--quiet", "--json", str(tmp_path / "eval.json")]
+    checkpoints = tmp_path / "run" / "checkpoints"
+    for agent, loaded, step in (
+        (tmp_path / "run", checkpoints / "step_0000000020", 20),
+        (checkpoints / "best", checkpoints / "best", 10),
+    ):
+        assert main(["eval", "--agent", str(agent), *args[1:]]) == 0
+        saved = json.loads((tmp_path / "eval.json").read_text())["config"]
+        assert saved["agent"] == str(agent)
+        assert (saved["checkpoint"], saved["checkpoint_step"]) == (str(loaded), step)

@@ -77,21 +77,98 @@ def test_the_office_demo_drives_the_rooms_agent_with_the_large_sensor(
 ) -> None:
     from lirl.commands import demo
 
-    monkeypatch.setattr(pretrained, "available_models", lambda models_dir=None: {"sac-rooms": {}})
+    shipped = pretrained.available_models()  # the preset comes from the card, its one source
+    assert shipped["sac-rooms-2272k"]["presets"]["office"] == "rl-cpp-large"
+    assert demo.shipped_agent("office") == ("pretrained:sac-rooms-2272k", "rl-cpp-large")
+    assert demo.shipped_agent("warehouse") == ("pretrained:sac-warehouse", "rl-cpp-large")
+    rooms = {
+        "presets": {"office": "rl-cpp-large", "warehouse": "rl-cpp-large", "mapfile": "rl-cpp"}
+    }
+    monkeypatch.setattr(
+        pretrained, "available_models", lambda models_dir=None: {"sac-rooms": rooms}
+    )
     assert demo.shipped_agent("office") == ("pretrained:sac-rooms", "rl-cpp-large")
     assert demo.shipped_agent("outdoor") == (None, None)
-    both = {"sac-rooms": {}, "sac-rooms-2272k": {}}
+    both = {"sac-rooms": rooms, "sac-rooms-2272k": rooms}
     monkeypatch.setattr(pretrained, "available_models", lambda models_dir=None: both)
     # the rooms agent that drives the office robot best, not the one best in rooms
     assert demo.shipped_agent("office") == ("pretrained:sac-rooms-2272k", "rl-cpp-large")
     assert demo.shipped_agent("room") == ("pretrained:sac-rooms", None)
+    assert demo.shipped_agent("mapfile") == ("pretrained:sac-rooms", None)  # its own sensor
     monkeypatch.setattr(
         pretrained,
         "available_models",
-        lambda models_dir=None: {"sac-rooms": {}, "sac-warehouse": {}},
+        lambda models_dir=None: {"sac-rooms": rooms, "sac-warehouse": {"presets": {}}},
     )
-    assert demo.shipped_agent("warehouse") == ("pretrained:sac-warehouse", "rl-cpp-large")
+    assert demo.shipped_agent("warehouse") == ("pretrained:sac-warehouse", None)  # card says none
     world = walled_room(tmp_path)
     args = ["demo", "--map", str(world.map_path), "--meters-per-pixel", "0.075"]
     assert main([*args, "--preset", "rl-cpp-large", "--out", str(tmp_path / "demo")]) == 2
     assert "--preset sets the sensor of a --scenario world" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("flags", "named"),
+    [
+        (["--seed", "-1"], "--seed must be a non-negative integer, got -1"),
+        (["--planner", "nope"], "--planner 'nope' is not a classical planner"),
+        (["--agent", "pretrained:nope"], "--agent pretrained:nope: unknown pretrained model"),
+        (["--agent", "spiral-stc"], "--agent 'spiral-stc' is a planner"),
+    ],
+    ids=["negative seed", "unknown planner", "unknown shipped model", "a planner as --agent"],
+)
+def test_a_bad_demo_flag_is_named_and_refused_before_any_work(
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+    flags: list[str],
+    named: str,
+) -> None:
+    from lirl.evaluation import harness
+
+    ran: list[object] = []
+    monkeypatch.setattr(harness, "run_episode", lambda *a, **k: ran.append(a))
+    world = walled_room(tmp_path)
+    out = tmp_path / "demo"
+    args = ["demo", "--map", str(world.map_path), "--meters-per-pixel", "0.075", "--out", str(out)]
+    assert main([*args, *flags]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and named in err, err
+    assert "unknown agent" not in err
+    assert not ran and not out.exists()  # no episode run, no file written
+
+
+def test_the_demo_table_says_not_reached_for_a_time_never_reached() -> None:
+    from lirl.commands import demo
+
+    episodes = {
+        "spiral-stc": {"coverage": 99.1, "t95_min": 4.25, "path_efficiency": 0.8},
+        "pretrained:sac-rooms": {"coverage": 61.0, "t95_min": float("nan")},
+    }
+    for e in episodes.values():
+        e["collisions_per_min"] = 0.0
+        e.setdefault("path_efficiency", 0.5)
+    table = demo._table(episodes)
+    learned = next(line for line in table.splitlines() if line.startswith("pretrained"))
+    assert "not reached" in learned and "nan" not in table
+    assert learned.split()[1:3] == ["61.00", "not"]
+    assert "4.25" in table
+
+
+def test_the_demo_shows_progress_while_it_runs_and_writes_the_gif(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(pretrained, "available_models", lambda models_dir=None: {})
+    world = walled_room(tmp_path)
+    out = tmp_path / "demo"
+    args = ["demo", "--map", str(world.map_path), "--meters-per-pixel", "0.075", "--gif"]
+    assert main([*args, "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    # Not a terminal (captured): plain progress lines, from the start to the written GIF.
+    lines = err.splitlines()
+    first = next(i for i, line in enumerate(lines) if line.startswith("spiral-stc episode"))
+    assert lines[first].startswith("spiral-stc episode (simulated min) 0.0/")
+    last = max(i for i, line in enumerate(lines) if line.startswith("spiral-stc episode"))
+    assert last > first and "coverage 9" in lines[last]  # the end of the episode, ≥ 90 %
+    assert f"spiral-stc: writing {out / 'planner_episode.gif'}" in err
+    assert (out / "planner_episode.gif").is_file()

@@ -111,3 +111,24 @@ def test_render_draws_a_checkpoint_episode(tmp_path: Path) -> None:
     with Image.open(gif) as animation:
         assert animation.n_frames == 5  # the reset frame and one every 5 of 20 steps
     assert png.stat().st_size > 0
+    mp4 = tmp_path / "episode.mp4"  # once refused as "unknown file extension: .mp4"
+    argv = ["render", "--agent", run, "--out", str(mp4), "--max-steps", "20", "--every", "5"]
+    assert main(argv) == 0
+    import imageio.v2 as imageio
+
+    with imageio.get_reader(mp4) as video:
+        assert video.count_frames() == 5
+    assert main(["render", "--agent", run, "--out", str(tmp_path / "episode.avi")]) == 2
+
+
+SHIPPED_ROOM = Path(__file__).resolve().parents[3] / "shared/maps/rl-cpp/train_2_8.png"
+
+
+@pytest.mark.skipif(not SHIPPED_ROOM.is_file(), reason="the map sac-rooms was saved with")
+def test_render_takes_a_shipped_model(tmp_path: Path) -> None:
+    from lirl.cli import main
+
+    out = tmp_path / "rooms.png"
+    argv = ["render", "--agent", "pretrained:sac-rooms", "--out", str(out), "--max-steps", "5"]
+    assert main(argv) == 0
+    assert out.stat().st_size > 0

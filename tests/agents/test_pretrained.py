@@ -92,6 +92,23 @@ def test_a_refused_env_names_the_preset_the_policy_was_trained_with(tmp_path: Pa
     assert "--preset" not in training_world(plain)
 
 
+def test_a_shipped_model_refused_on_a_scenario_names_the_preset_of_its_card(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """sac-rooms trained with rl-cpp, but its card (like the docs) drives the office with
+    rl-cpp-large: a refused eval there suggests the card's preset, not the trained one."""
+    argv = ["eval", "--agent", "pretrained:sac-rooms", "--scenario", "office"]
+    assert main([*argv, "--episodes", "1", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "run it with --preset rl-cpp-large (its model card's preset for the office)" in err
+    assert "--preset rl-cpp;" not in err and not err.rstrip().endswith("--preset rl-cpp")
+    controller = load_pretrained("sac-warehouse")  # its card names the warehouse alone
+    office = CoverageEnv(scenario_config("office"))
+    assert controller.preset_advice(office) == (
+        "; its model card names no preset for office (--preset rl-cpp-large for warehouse)"
+    )
+
+
 def test_cli_lists_models_and_unknown_names_list_the_choices(
     exported: tuple[Path, Path, EnvConfig], capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -20,3 +20,23 @@ def test_a_shipped_model_loads_and_acts_within_its_bounds(name: str) -> None:
     assert action.shape == (2,) and np.all(np.abs(action) <= 1.0)
     card = available_models()[name]
     assert card["evaluations"], "a shipped model's card carries its measured figures"
+
+
+def test_each_card_names_the_preset_for_its_worlds_and_the_docs_agree() -> None:
+    """The card is the one source of the preset a shipped model drives a world with."""
+    import re
+    from pathlib import Path
+
+    from lirl.world.overrides import PRESETS
+
+    cards = available_models()
+    for name, card in cards.items():
+        assert card["presets"], f"{name}: the card names no preset for any world"
+        for world, preset in card["presets"].items():
+            assert world in ("office", "warehouse", "outdoor", "mapfile"), (name, world)
+            assert preset in PRESETS, (name, preset)
+    root = Path(__file__).resolve().parents[2]
+    command = re.compile(r"--agent pretrained:([\w-]+) --scenario (\w+) --preset ([\w-]+)")
+    for page in [root / "README.md", *sorted((root / "docs").glob("*.md"))]:
+        for name, world, preset in command.findall(page.read_text()):
+            assert cards[name]["presets"][world] == preset, (page.name, name, world, preset)

@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 from PIL import Image
 
 from lirl.cli import main
@@ -63,3 +64,39 @@ def test_a_glob_selects_maps_and_an_empty_match_is_refused(tmp_path: Path) -> No
     empty.mkdir()
     args = ["eval", "--agent", "random", "--maps", str(empty), "--meters-per-pixel", "0.05"]
     assert main([*args, "--quiet"]) == 2
+
+
+def test_corpus_command_prints_each_map_and_a_spread_that_states_its_n(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    maps = write_maps(tmp_path / "maps")
+    args = ["eval", "--agent", "ba-star", "--maps", str(tmp_path / "maps"), "--quiet"]
+    args += ["--meters-per-pixel", "0.05", "--episodes", "2", "--max-steps", "15"]
+    out_json = tmp_path / "corpus.json"
+    assert main([*args, "--json", str(out_json)]) == 0
+    printed = capsys.readouterr().out
+    saved = json.loads(out_json.read_text())
+    rows = {line.split()[0]: line for line in printed.splitlines() if line.strip()}
+    for path, entry in zip(maps, saved["maps"], strict=True):
+        row = rows[path.stem]  # one row per map on screen, not only the pooled summary
+        assert f"{entry['summary']['coverage']['mean']:.2f}" in row
+        assert "not reached" in row and "max_steps 2" in row  # 15 steps reach no 95 %
+    pooled = json.loads(printed[printed.index("{") :])
+    coverage = pooled["coverage"]
+    means = [entry["summary"]["coverage"]["mean"] for entry in saved["maps"]]
+    assert pooled["over"] == "3 maps (each map's mean over its episodes)"
+    assert coverage["n"] == 3 and "ci95" not in coverage  # no t-interval from 3 values
+    assert coverage["min"] == pytest.approx(min(means))
+    assert coverage["max"] == pytest.approx(max(means))
+    assert coverage["mean"] == pytest.approx(sum(means) / 3)
+
+
+def test_a_spread_of_few_values_is_their_range_and_of_five_a_t_interval() -> None:
+    from lirl.evaluation.report import spread
+
+    two = spread([40.0, 90.0])
+    assert two == {"mean": 65.0, "std": pytest.approx(35.355, rel=1e-4), "n": 2, "min": 40.0,
+                   "max": 90.0, "not_reached": 0}  # fmt: skip
+    five = spread([1.0, 2.0, 3.0, 4.0, 5.0, float("nan")])
+    assert five["n"] == 5 and five["not_reached"] == 1 and "min" not in five
+    assert five["ci95"] == pytest.approx(2.776445 * 1.581139 / 5**0.5, rel=1e-5)

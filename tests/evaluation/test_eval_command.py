@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+from PIL import Image
 
 from lirl.cli import main
 
@@ -49,6 +50,11 @@ def test_eval_command_writes_json_csv_and_plots(tmp_path: Path) -> None:
     assert int(float(not_reached)) == 2
     for name in ("path_seed7.png", "path_seed8.png", "coverage_curve.png"):
         assert (plots / name).stat().st_size > 0, f"--plot did not write {name}"
+    with Image.open(plots / "path_seed7.png") as picture:  # the agent, map and its figures
+        title = picture.info["Title"]
+    episode = saved["episodes"][0]
+    assert title.startswith("ba-star on tiny.npy coverage ")
+    assert f"coverage {episode['coverage']:.1f} % in {episode['sim_time_min']:.1f} min" in title
 
 
 def test_eval_command_refuses_a_map_without_scale(tmp_path: Path) -> None:

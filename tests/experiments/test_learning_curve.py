@@ -13,6 +13,7 @@ from lirl.experiments.learning_curve import (
     Curve,
     group_mean,
     parse_run_argument,
+    plot,
     read_baseline,
     read_run,
     smoothed,
@@ -97,3 +98,24 @@ def test_cli_plots_seed_groups_against_hours(
     printed = capsys.readouterr().out
     assert "30.0 %" in printed and "60.0 %" in printed and "mean 45.0 ± 15.0 %" in printed
     assert out.stat().st_size > 0
+
+
+@pytest.mark.parametrize(
+    "rows",
+    [["step,episode,return,coverage,stage,seconds"], ["step,episode,return,coverage", "200,1,-3,"]],
+    ids=["no episode yet", "episodes without coverage"],
+)
+def test_a_run_without_a_finished_coverage_episode_is_refused_and_nothing_written(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], rows: list[str]
+) -> None:
+    run = tmp_path / "young"
+    run.mkdir()
+    (run / "episodes.csv").write_text("\n".join(rows) + "\n")
+    out = tmp_path / "curve.png"
+    assert main(["plot", "curve", "--run", str(run), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"{run}: no finished episode with a coverage yet" in err
+    assert err.count("\n") == 1 and not out.exists()
+    with pytest.raises(ValueError, match="no finished episode"):
+        plot([read_run(run)], [], out)
+    assert not out.exists()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -74,6 +76,37 @@ def test_map_too_tight_for_the_robot_is_refused(tmp_path: Path) -> None:
     np.save(tmp_path / "tight.npy", grid)
     with pytest.raises(ValueError, match="robot fits"):
         CoverageEnv(EnvConfig.from_map_file(tmp_path / "tight.npy", 0.1)).reset(seed=0)
+
+
+def test_a_cell_too_coarse_for_the_tool_names_a_scale_that_works(tmp_path: Path) -> None:
+    """A free 400 px map at 0.5 m/px: every cell is wider than the 0.15 m tool's reach of
+    r − cell/2, so nothing counts as reachable; the error says so and names 0.3 m."""
+    Image.fromarray(np.full((400, 400), 255, dtype=np.uint8)).save(tmp_path / "white.png")
+    with pytest.raises(ValueError) as refused:
+        CoverageEnv(EnvConfig.from_map_file(tmp_path / "white.png", 0.5)).reset(seed=0)
+    message = str(refused.value)
+    assert "no free area is reachable" not in message
+    assert "cells of 0.5 m are too coarse" in message and "tool radius (0.15 m)" in message
+    assert "--meters-per-pixel 0.3" in message and "--set cell_size=0.3" in message
+    for world in (
+        EnvConfig.from_map_file(tmp_path / "white.png", 0.3),
+        EnvConfig.from_map_file(tmp_path / "white.png", 0.5, cell_size=0.3),
+    ):
+        _, info = CoverageEnv(world).reset(seed=0)  # the scale it names works
+        assert info["coverage"] > 0.0
+    exploring = EnvConfig.from_map_file(tmp_path / "white.png", 0.5)
+    exploring = replace(exploring, coverage=replace(exploring.coverage, mode="exploration"))
+    CoverageEnv(exploring).reset(seed=0)  # a sensing range of metres reaches past 0.5 m cells
+
+
+def test_the_readme_counts_the_shared_maps() -> None:
+    """README's "holds N real maps" is the number of PNGs in ../shared/maps/rl-cpp/."""
+    if not SHARED_MAPS.is_dir():
+        pytest.skip("shared rl-cpp maps not present")
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    claimed = re.search(r"holds (\d+) real maps", readme)
+    assert claimed is not None, "README no longer says how many maps the corpus holds"
+    assert int(claimed.group(1)) == len(list(SHARED_MAPS.glob("*.png")))
 
 
 def test_coarsening_keeps_thin_walls_closed() -> None:

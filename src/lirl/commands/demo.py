@@ -16,25 +16,30 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
+from lirl.commands.agent_options import LEARNED_AGENT_HELP
 from lirl.world.overrides import PRESETS
 
-LARGE = "rl-cpp-large"
-ROOMS_ON_A_SCENARIO = (("sac-rooms-2272k", LARGE), ("sac-rooms", LARGE))
-DEMO_MODELS: dict[str, tuple[tuple[str, str | None], ...]] = {
-    "office": (("lirl-office", None), ("sac-office", LARGE), *ROOMS_ON_A_SCENARIO),
-    "warehouse": (("lirl-warehouse", None), ("sac-warehouse", LARGE), *ROOMS_ON_A_SCENARIO),
-    "outdoor": (("lirl-outdoor", None), ("sac-outdoor", None)),
-    "mapfile": (("lirl-rooms", None), ("sac-rooms", None)),
-    "room": (("lirl-rooms", None), ("sac-rooms", None)),
+_T = TypeVar("_T")
+
+ROOMS_AGENTS = ("sac-rooms-2272k", "sac-rooms")
+DEMO_MODELS: dict[str, tuple[str, ...]] = {
+    "office": ("lirl-office", "sac-office", *ROOMS_AGENTS),
+    "warehouse": ("lirl-warehouse", "sac-warehouse", *ROOMS_AGENTS),
+    "outdoor": ("lirl-outdoor", "sac-outdoor"),
+    "mapfile": ("lirl-rooms", "sac-rooms"),
+    "room": ("lirl-rooms", "sac-rooms"),
 }
-"""The shipped models the demo tries for each world, best first, each with the sensor
-preset it drives that world with: the scenario agents are the rooms agent fine-tuned
-with that sensor, then the rooms agents themselves, the one that drives the office robot
-best first (sac-rooms-2272k: 81.5 % of the office against sac-rooms' 65.9 %; outdoor is
-left out of their reach: they explored 7 % there, docs/training.md)."""
+"""The shipped models the demo tries for each world, best first: the scenario agents are
+the rooms agent fine-tuned there, then the rooms agents themselves, the one that drives
+the office robot best first (sac-rooms-2272k: 81.5 % of the office against sac-rooms'
+65.9 %; outdoor is left out of their reach: they explored 7 % there, docs/training.md).
+The sensor preset each drives a scenario with is on its model card (``presets``), the
+one place that says so; on a map file or room it drives with its own robot and sensor."""
+SCENARIOS = ("office", "warehouse", "outdoor")
 
 TABLE = (
     ("coverage", "coverage %"),  # the harness reports coverage in per cent
@@ -59,7 +64,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--map", type=Path, help="a map file instead of the scenario")
     parser.add_argument("--meters-per-pixel", type=float, help="scale of --map")
     parser.add_argument(
-        "--agent", help="learned agent: pretrained:NAME or a checkpoint (default: the shipped one)"
+        "--agent", help=f"learned agent: {LEARNED_AGENT_HELP} (default: the shipped one)"
     )
     parser.add_argument(
         "--preset",
@@ -77,6 +82,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("runs/demo"))
     parser.add_argument("--gif", action="store_true", help="also write each episode as a GIF")
+    parser.add_argument("--quiet", action="store_true", help="no progress while the episodes run")
     parser.set_defaults(func=run)
 
 
@@ -90,15 +96,10 @@ def _world(args: argparse.Namespace, learned: str | None, preset: str | None) ->
 
     if args.map is None and args.scenario != "room":
         return build_env_config(scenario=args.scenario, preset=preset)
-    if args.preset is not None:
-        raise ValueError(
-            "--preset sets the sensor of a --scenario world; on a map or room the learned "
-            "agent drives with the robot and sensor it was trained with"
-        )
+    _check_map_flags(args)
     trained = _trained_map_world(learned)
     if args.map is not None:
-        if args.meters_per_pixel is None:
-            raise ValueError("--map needs --meters-per-pixel (the map's scale)")
+        assert args.meters_per_pixel is not None
         path = args.map.resolve()
         base = trained or EnvConfig.from_map_file(path, args.meters_per_pixel)
         return _on_map(base, path, args.meters_per_pixel)
@@ -106,18 +107,27 @@ def _world(args: argparse.Namespace, learned: str | None, preset: str | None) ->
     return _on_map(base, _draw_room(base, args.seed, args.out), base.cell_size)
 
 
+def _check_map_flags(args: argparse.Namespace) -> None:
+    """The flags of a map or room demo: a scale for --map, and no --preset."""
+    if args.map is None and args.scenario != "room":
+        return
+    if args.preset is not None:
+        raise ValueError(
+            "--preset sets the sensor of a --scenario world; on a map or room the learned "
+            "agent drives with the robot and sensor it was trained with"
+        )
+    if args.map is not None and args.meters_per_pixel is None:
+        raise ValueError("--map needs --meters-per-pixel (the map's scale)")
+
+
 def _trained_map_world(learned: str | None) -> Any:
     """The map-file world a learned agent was trained with, or None (none, or a scenario)."""
-    from lirl.runs.policy_controller import saved_run_config
-    from lirl.runs.pretrained import PREFIX, pretrained_run_config
+    from lirl.runs.agent_lookup import learned_run_config
     from lirl.world.config import EnvConfig
 
     if learned is None:
         return None
-    if learned.startswith(PREFIX):
-        config = pretrained_run_config(learned.removeprefix(PREFIX))
-    else:
-        config = saved_run_config(learned)
+    config = learned_run_config(learned)
     world = config.env_kwargs.get("config")
     if not isinstance(world, dict) or world.get("scenario") != "mapfile":
         return None
@@ -153,15 +163,46 @@ def _draw_room(world: Any, seed: int, out: Path) -> Path:
 
 def shipped_agent(world: str) -> tuple[str | None, str | None]:
     """``pretrained:NAME`` of the best shipped model for ``world`` (a DEMO_MODELS key) and
-    the sensor preset it drives that world with; ``(None, None)`` where none ships."""
+    the sensor preset its card names for a scenario (None on a map file or room, where it
+    drives with its own); ``(None, None)`` where none ships."""
     from lirl.runs.pretrained import available_models
 
     shipped = available_models()
-    candidates = DEMO_MODELS.get(world, ())
-    return next(
-        ((f"pretrained:{name}", preset) for name, preset in candidates if name in shipped),
-        (None, None),
-    )
+    name = next((n for n in DEMO_MODELS.get(world, ()) if n in shipped), None)
+    if name is None:
+        return None, None
+    presets = shipped[name].get("presets", {})
+    preset = presets.get(world) if world in SCENARIOS and isinstance(presets, dict) else None
+    return f"pretrained:{name}", preset
+
+
+def _checked_flags(args: argparse.Namespace) -> None:
+    """Refuse a bad --seed, --planner or --agent by its flag, before anything runs."""
+    from lirl.planners.registry import PLANNERS
+
+    if args.seed < 0:
+        raise ValueError(f"--seed must be a non-negative integer, got {args.seed}")
+    if args.planner is not None and args.planner not in PLANNERS:
+        raise ValueError(
+            f"--planner {args.planner!r} is not a classical planner: choose one of "
+            f"{sorted(PLANNERS)} (a learned agent goes in --agent)"
+        )
+    if args.agent is not None and args.agent in PLANNERS:
+        raise ValueError(
+            f"--agent {args.agent!r} is a planner: --agent takes a learned agent "
+            "(pretrained:NAME, a checkpoint or a run directory); a planner goes in --planner"
+        )
+    _check_map_flags(args)
+
+
+def _named(flag: str | None, agent: str, build: Callable[[], _T]) -> _T:
+    """``build()``, its error prefixed with the flag the user typed the agent in."""
+    try:
+        return build()
+    except ValueError as error:
+        if flag is None:
+            raise
+        raise ValueError(f"{flag} {agent}: {error}") from error
 
 
 def run(args: argparse.Namespace) -> int:
@@ -169,24 +210,43 @@ def run(args: argparse.Namespace) -> int:
     from lirl.evaluation.report import plot_episode_curves, write_json
     from lirl.planners.registry import best_planner_name
     from lirl.runs.agent_lookup import make_controller
+    from lirl.world.env import CoverageEnv
 
+    # Every check before any work: no episode runs and no file is written until the
+    # flags, the agent and the world they name are known to fit together.
+    _checked_flags(args)
     where = "mapfile" if args.map is not None else args.scenario
     learned, shipped_preset = (args.agent, None) if args.agent else shipped_agent(where)
+    flag = "--agent" if args.agent else None
     preset = args.preset or shipped_preset
-    world = _world(args, learned, preset)
+    controllers = {}
+    if learned is not None:
+        controllers["learned"] = _named(
+            flag, learned, lambda: make_controller(learned, args.seed, args.stochastic)
+        )
+    world = _named(flag, str(learned), lambda: _world(args, learned, preset))
+    probe = CoverageEnv(world)  # a map that does not load, or an agent that cannot see it
+    try:
+        probe.reset(seed=args.seed)
+        if "learned" in controllers:
+            controllers["learned"].reset(probe)
+    finally:
+        probe.close()
     contenders = {"planner": args.planner or best_planner_name(world)}
     if learned is not None:
         contenders["learned"] = learned
+    controllers["planner"] = make_controller(contenders["planner"], args.seed)
     args.out.mkdir(parents=True, exist_ok=True)
     episodes = {}
     for role, agent in contenders.items():
-        controller = make_controller(agent, args.seed, args.stochastic and role == "learned")
         episodes[agent] = run_episode(
-            controller,
+            controllers[role],
             world,
             seed=args.seed,
             path_png=args.out / f"{role}_path.png",
             video=args.out / f"{role}_episode.gif" if args.gif else None,
+            label=agent,
+            progress=not args.quiet,
         )
     plot_episode_curves(episodes, f"seed {args.seed}", args.out / "coverage.png")
     write_json(
@@ -208,9 +268,16 @@ def _table(episodes: dict[str, dict[str, Any]]) -> str:
     width = max(len(a) for a in episodes) + 2
     lines = [f"{'agent':<{width}}" + "".join(f"{label:>18}" for _, label in TABLE)]
     for agent, e in episodes.items():
-        cells = "".join(f"{e[key]:>18.2f}" for key, _ in TABLE)
+        cells = "".join(f"{_cell(e[key]):>18}" for key, _ in TABLE)
         lines.append(f"{agent:<{width}}{cells}")
     return "\n".join(lines)
+
+
+def _cell(value: float | None) -> str:
+    """A table value; a time never reached (NaN) reads as such, not as ``nan``."""
+    if value is None or not math.isfinite(value):
+        return "not reached"
+    return f"{value:.2f}"
 
 
 def _verdict(episodes: dict[str, dict[str, Any]]) -> str:

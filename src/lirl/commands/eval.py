@@ -11,6 +11,7 @@ import json
 from pathlib import Path
 from typing import cast
 
+from lirl.commands.agent_options import AGENT_HELP
 from lirl.commands.world_options import add_world_options, world_from_flags
 
 
@@ -18,9 +19,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "eval", help="run a controller for N seeded episodes; per-episode and mean±std±CI metrics"
     )
-    parser.add_argument(
-        "--agent", required=True, help="spiral-stc, ba-star, frontier, random, or a checkpoint"
-    )
+    parser.add_argument("--agent", required=True, help=AGENT_HELP)
     where = parser.add_mutually_exclusive_group(required=True)
     where.add_argument("--scenario", choices=["office", "warehouse", "outdoor"])
     where.add_argument("--map", type=Path, help="PNG or .npy map file")
@@ -55,7 +54,8 @@ def run(args: argparse.Namespace) -> int:
     from lirl.evaluation.corpus import evaluate_corpus, map_files
     from lirl.evaluation.harness import EvalConfig, evaluate
     from lirl.planners.registry import PLANNERS
-    from lirl.runs.agent_lookup import controller_factory
+    from lirl.runs.agent_lookup import controller_factory, make_controller
+    from lirl.runs.pretrained import PREFIX
     from lirl.world.config import EnvConfig
 
     def map_env(path: Path) -> EnvConfig:
@@ -66,6 +66,18 @@ def run(args: argparse.Namespace) -> int:
 
     maps = map_files(args.maps) if args.maps is not None else []
     env = map_env(maps[0]) if maps else world_from_flags(args, args.scenario)
+    controller, loaded = None, {}
+    if args.agent not in PLANNERS:
+        # Loaded once here: a bad agent is refused before any episode, and a run directory
+        # resolves to one checkpoint, which every episode (and the JSON) then names.
+        first = make_controller(args.agent, args.seed, args.stochastic)
+        checkpoint = getattr(first, "checkpoint", None)
+        loaded = {
+            "checkpoint": checkpoint,
+            "checkpoint_step": getattr(first, "checkpoint_step", None),
+        }
+        pinned = args.agent if args.agent.startswith(PREFIX) or checkpoint is None else checkpoint
+        controller = controller_factory(pinned, args.stochastic)
     config = EvalConfig(
         agent=args.agent,
         env=env,
@@ -75,9 +87,8 @@ def run(args: argparse.Namespace) -> int:
         max_steps=args.max_steps,
         plot_dir=str(args.plot) if args.plot else None,
         stochastic=args.stochastic,
-        controller=None
-        if args.agent in PLANNERS
-        else controller_factory(args.agent, args.stochastic),
+        extra=loaded,
+        controller=controller,
     )
     if maps:
         result = evaluate_corpus(config, maps, map_env, progress=not args.quiet)
@@ -89,17 +100,7 @@ def run(args: argparse.Namespace) -> int:
         report.write_csv(result, args.csv)
     if args.plot:
         report.plot_coverage_curves(result, args.plot / "coverage_curve.png")
-    summary = {
-        k: {s: result["summary"][k][s] for s in ("mean", "std", "ci95", "not_reached")}
-        for k in (
-            "coverage",
-            "t95_min",
-            "path_efficiency",
-            "collisions_per_min",
-            "t95_over_bound",
-            "planner_ms_per_step",
-        )
-    }
-    summary["end_reasons"] = result["end_reasons"]
-    print(json.dumps(report._clean(summary), indent=2))
+    if maps:
+        print(report.map_table(result))
+    print(json.dumps(report._clean(report.screen_summary(result)), indent=2))
     return 0

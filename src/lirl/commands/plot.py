@@ -38,7 +38,10 @@ def run_curve(args: argparse.Namespace) -> int:
 
     if args.window < 1:
         raise ValueError(f"--window must be positive, got {args.window}")
-    curves = [lc.read_run(d, label) for label, d in map(lc.parse_run_argument, args.run)]
+    curves = [
+        lc.require_episodes(lc.read_run(d, label), d)
+        for label, d in map(lc.parse_run_argument, args.run)
+    ]
     baselines = [lc.read_baseline(path) for path in args.baseline]
     path = lc.plot(curves, baselines, args.out, args.window, args.title, args.x)
     for label, group in lc.grouped(curves).items():

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from lirl.evaluation import metrics
+from lirl.evaluation.progress import Progress
 from lirl.planners.registry import Controller, make_planner
 from lirl.world.config import EnvConfig
 from lirl.world.env import CoverageEnv
@@ -109,13 +110,19 @@ def run_episode(
     video: Path | str | None = None,
     frame_every: int = 4,
     curve_points: int = 400,
+    label: str | None = None,
+    progress: bool = False,
 ) -> dict[str, Any]:
     """Run one episode and return its metrics (JSON-ready), the coverage curve and timings.
 
-    ``agent`` is the controller to run, or the name of a planner.
+    ``agent`` is the controller to run, or the name of a planner; ``label`` names it in
+    the path picture's title and the progress (default: the planner's name). With
+    ``progress`` the episode shows how far it is in simulated time (a bar on a terminal,
+    plain lines elsewhere), then what it writes.
     """
     env = CoverageEnv(config, render_mode="rgb_array" if video is not None else None)
     controller = make_planner(agent, seed) if isinstance(agent, str) else agent
+    name = label if label is not None else (agent if isinstance(agent, str) else "agent")
     obs, info = env.reset(seed=seed)
     controller.reset(env)
     world = env.world
@@ -124,31 +131,39 @@ def run_episode(
     think = 0.0
     steps = 0
     end: str  # one of END_REASONS, set where the loop stops
-    while True:
-        t0 = time.perf_counter()
-        action = controller.act(obs, info)
-        think += time.perf_counter() - t0
-        obs, _, terminated, truncated, info = env.step(action)
-        steps += 1
-        times.append(info["sim_time"])
-        cov.append(info["coverage"])
-        xy.append(info["pose"][:2])
-        th.append(info["pose"][2])
-        if video is not None and steps % frame_every == 0:
-            frames.append(env.render())
-        if terminated:
-            end = "goal"
-            break
-        if truncated:
-            out_of_time = info["sim_time"] >= env.episode_time_cap - 1e-9
-            end = "time_limit" if out_of_time else "stalled"
-            break
-        if getattr(controller, "done", False):
-            end = "done"
-            break
-        if max_steps is not None and steps >= max_steps:
-            end = "max_steps"
-            break
+    with Progress(
+        f"{name} episode (simulated min)",
+        env.episode_time_cap / 60.0,
+        enabled=progress,
+        shown=lambda minutes: f"{minutes:.1f}",
+    ) as shown:
+        while True:
+            t0 = time.perf_counter()
+            action = controller.act(obs, info)
+            think += time.perf_counter() - t0
+            obs, _, terminated, truncated, info = env.step(action)
+            steps += 1
+            times.append(info["sim_time"])
+            cov.append(info["coverage"])
+            xy.append(info["pose"][:2])
+            th.append(info["pose"][2])
+            if video is not None and steps % frame_every == 0:
+                frames.append(env.render())
+            if progress:
+                shown.update(info["sim_time"] / 60.0, f"coverage {100.0 * info['coverage']:.1f} %")
+            if terminated:
+                end = "goal"
+                break
+            if truncated:
+                out_of_time = info["sim_time"] >= env.episode_time_cap - 1e-9
+                end = "time_limit" if out_of_time else "stalled"
+                break
+            if getattr(controller, "done", False):
+                end = "done"
+                break
+            if max_steps is not None and steps >= max_steps:
+                end = "max_steps"
+                break
     trace = metrics.EpisodeTrace(
         times_s=np.asarray(times),
         coverage=np.asarray(cov),
@@ -174,15 +189,37 @@ def run_episode(
     if path_png is not None:
         from lirl.world.render import save_path_png  # matplotlib only when drawn
 
-        save_path_png(world, env.path, path_png)
+        shown.note(f"{name}: drawing {path_png}")
+        save_path_png(
+            world,
+            env.path,
+            path_png,
+            times=times,
+            agent=name,
+            map_name=world_name(config),
+            coverage_pct=result["coverage"],
+            minutes=trace.sim_time_s / 60.0,
+            collisions=trace.collisions,
+        )
         result["path_png"] = str(path_png)
     if video is not None:
         from lirl.world.render import save_video  # imageio only when drawn
 
-        save_video([f for f in frames if f is not None], video)
+        kept = [f for f in frames if f is not None]
+        shown.note(f"{name}: writing {video} ({len(kept)} frames)")
+        save_video(kept, video)
         result["video"] = str(video)
     env.close()
     return result
+
+
+def world_name(config: EnvConfig) -> str:
+    """A short name of the world an episode ran in: the map file's, or the scenario's."""
+    if config.map_path is not None:
+        return Path(config.map_path).name
+    if config.map_seed is None:
+        return config.scenario
+    return f"{config.scenario} (map_seed {config.map_seed})"
 
 
 def _episode_job(
@@ -199,6 +236,7 @@ def _episode_job(
         max_steps=max_steps,
         path_png=png,
         curve_points=points,
+        label=agent,
     )
 
 
@@ -251,21 +289,18 @@ def evaluate_many(configs: Sequence[EvalConfig], progress: bool = True) -> list[
         ]
     results: dict[int, dict[str, Any]] = {}
     workers = configs[0].workers
-    from rich.progress import Progress
-
-    with Progress(disable=not progress, transient=True) as bar:
-        task = bar.add_task(f"{configs[0].agent} episodes", total=len(jobs))
+    with Progress(f"{configs[0].agent} episodes", len(jobs), enabled=progress) as bar:
         if workers == 1:
             for index, job in enumerate(jobs):
                 results[index] = _episode_job(job)
-                bar.advance(task)
+                bar.advance()
         else:
             ctx = get_context("spawn")
             with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
                 futures = {pool.submit(_episode_job, job): index for index, job in enumerate(jobs)}
                 for fut in as_completed(futures):
                     results[futures[fut]] = fut.result()
-                    bar.advance(task)
+                    bar.advance()
     out, first = [], 0
     for config in configs:
         episodes = [results[first + k] for k in range(config.episodes)]

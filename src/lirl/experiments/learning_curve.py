@@ -46,6 +46,17 @@ def read_run(run_dir: Path | str, label: str | None = None) -> Curve:
     )
 
 
+def require_episodes(curve: Curve, where: Path | str | None = None) -> Curve:
+    """``curve``, or a ValueError where it has no finished episode with a coverage to plot."""
+    if not len(curve.steps):
+        raise ValueError(
+            f"{where or curve.label}: no finished episode with a coverage yet, so there is "
+            "nothing to plot (episodes.csv gets a row when a training episode ends; an env "
+            "that reports no coverage writes none)"
+        )
+    return curve
+
+
 def parse_run_argument(text: str) -> tuple[str | None, Path]:
     """``LABEL=DIR`` or ``DIR``: runs sharing a label are seeds of one setting."""
     label, sep, directory = text.partition("=")
@@ -122,6 +133,8 @@ def plot(
 ) -> Path:
     """Per label: one run as dots and its trailing mean; several runs (seeds) as their
     mean trailing mean with the min–max band. Planners as dashed lines."""
+    for curve in curves:
+        require_episodes(curve)  # before any figure: an empty one is not a result
     import matplotlib
 
     matplotlib.use("Agg")

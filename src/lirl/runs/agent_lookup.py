@@ -3,6 +3,8 @@
 The evaluation harness runs whatever controller it is handed (:mod:`lirl.evaluation`);
 this is where a name typed by a user becomes one. Worker processes need to build their
 own, so :func:`controller_factory` gives a picklable seed → controller function.
+Every command that takes an agent (``eval``, ``demo``, ``render``) resolves it here,
+so ``pretrained:NAME`` works wherever a checkpoint path does.
 """
 
 from __future__ import annotations
@@ -12,8 +14,12 @@ from functools import partial
 from pathlib import Path
 
 from lirl.planners.registry import PLANNERS, Controller, make_planner
-from lirl.runs.policy_controller import load_policy_controller
-from lirl.runs.pretrained import PREFIX, load_pretrained
+from lirl.runs.checkpoint import BEST, list_checkpoints, step_of
+from lirl.runs.config import RunConfig
+from lirl.runs.errors import RunDirError
+from lirl.runs.policy_controller import load_policy_controller, saved_run_config
+from lirl.runs.pretrained import PREFIX, load_pretrained, pretrained_run_config
+from lirl.runs.run_dir import saved_config
 
 
 def make_controller(
@@ -29,12 +35,64 @@ def make_controller(
     if name_or_path.startswith(PREFIX):
         name = name_or_path.removeprefix(PREFIX)
         return load_pretrained(name, deterministic=not stochastic, seed=seed)
-    if Path(name_or_path).exists():
-        controller: Controller = load_policy_controller(name_or_path, not stochastic, seed)
-        return controller
+    controller: Controller = load_policy_controller(
+        checkpoint_path(name_or_path), not stochastic, seed
+    )
+    return controller
+
+
+def learned_run_config(name_or_path: str) -> RunConfig:
+    """The run config a learned agent (``pretrained:NAME``, a checkpoint or a run directory)
+    was trained with: its robot, sensor and world."""
+    if name_or_path in PLANNERS:
+        raise ValueError(
+            f"{name_or_path!r} is a planner, not a learned agent: it has no training run "
+            "(pretrained:NAME, a checkpoint or a run directory)"
+        )
+    if name_or_path.startswith(PREFIX):
+        return pretrained_run_config(name_or_path.removeprefix(PREFIX))
+    return saved_run_config(checkpoint_path(name_or_path))
+
+
+def checkpoint_path(name_or_path: str) -> Path:
+    """``name_or_path`` as an existing checkpoint or run directory, or a ValueError that
+    says why not: a best checkpoint its run has not written yet, or an unknown name."""
+    path = Path(name_or_path)
+    if path.exists():
+        return path
+    if path.name == BEST and path.parent.name == "checkpoints" and path.parent.parent.is_dir():
+        raise ValueError(no_best_checkpoint_yet(path.parent.parent))
     raise ValueError(
         f"unknown agent {name_or_path!r}: choose one of {sorted(PLANNERS)}, "
         "pretrained:NAME (see `lirl models`) or a checkpoint path"
+    )  # worded as in docs/runs.md's table of errors
+
+
+def no_best_checkpoint_yet(run_dir: Path) -> str:
+    """Why ``run_dir/checkpoints/best`` is missing, and when the run writes it."""
+    steps = [step_of(p) for p in list_checkpoints(run_dir)]
+    newest = (
+        f"; its newest checkpoint is step {steps[-1]} (--agent {run_dir})"
+        if steps and steps[-1] is not None
+        else ""
+    )
+    try:
+        config = saved_config(run_dir)
+    except (RunDirError, ValueError):  # no readable settings: say what is known
+        return (
+            f"{run_dir} has no best checkpoint yet: checkpoints/best is written by the "
+            f"run's periodic evaluations (every eval_every steps){newest}"
+        )
+    if config.eval_episodes == 0:
+        return (
+            f"{run_dir} has no best checkpoint: it runs no periodic evaluation "
+            f"(eval_episodes = 0), which is what writes checkpoints/best{newest}"
+        )
+    every = config.eval_every
+    return (
+        f"{run_dir} has no best checkpoint yet: checkpoints/best is written by the run's "
+        f"first periodic evaluation, at step {every}, and replaced by a better one every "
+        f"{every} steps after (eval_every){newest}"
     )
 
 

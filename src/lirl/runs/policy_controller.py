@@ -9,6 +9,9 @@ per episode so an evaluation repeats exactly.
 
 from __future__ import annotations
 
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +20,7 @@ import numpy as np
 import torch
 
 from lirl.learners.vector_env import scale_action
-from lirl.runs.checkpoint import load_checkpoint, refused_unless_it_fits, restore_from
+from lirl.runs.checkpoint import MANIFEST, load_checkpoint, refused_unless_it_fits, restore_from
 from lirl.runs.config import RunConfig, config_from_dict
 from lirl.runs.device import resolve_device
 from lirl.runs.factory import Agent, make_agent, make_env
@@ -30,7 +33,11 @@ class PolicyController:
 
     Given the ``observation_space`` the policy was trained on, ``reset`` refuses
     an env that observes something else (a Pendulum policy on the office)
-    instead of failing deep inside the encoder.
+    instead of failing deep inside the encoder, and says which ``--preset`` to run
+    it with: for a shipped model the one its card names for that world
+    (``recommended_presets``, by scenario), else ``trained_preset``, the one that gives
+    the world it was trained in. ``checkpoint`` and ``checkpoint_step`` say what
+    was loaded (a run directory resolves to one of its checkpoints).
     """
 
     def __init__(
@@ -41,6 +48,11 @@ class PolicyController:
         observation_space: gym.Space[Any] | None = None,
         trained_on: str = "its training env",
         seed: int | None = None,
+        *,
+        trained_preset: str | None = None,
+        recommended_presets: Mapping[str, str] | None = None,
+        checkpoint: str | None = None,
+        checkpoint_step: int | None = None,
     ):
         self.agent = agent
         self.action_space = action_space
@@ -48,6 +60,10 @@ class PolicyController:
         self.observation_space = observation_space
         self.trained_on = trained_on
         self.seed = seed
+        self.trained_preset = trained_preset
+        self.recommended_presets = dict(recommended_presets or {})
+        self.checkpoint = checkpoint
+        self.checkpoint_step = checkpoint_step
 
     def reset(self, env: Any) -> None:
         # A memoryless policy: nothing to reset but the sampling seed, only the env to check.
@@ -57,7 +73,25 @@ class PolicyController:
             raise ValueError(
                 f"the checkpoint's observation space {self.observation_space} does not match "
                 f"this env's {env.observation_space}; it was trained on {self.trained_on}"
+                + self.preset_advice(env)
             )
+
+    def preset_advice(self, env: Any) -> str:
+        """``; run it with --preset X`` for ``env``'s world, or "" where no preset helps."""
+        world = getattr(getattr(env, "unwrapped", env), "config", None)
+        scenario = getattr(world, "scenario", None)
+        if isinstance(scenario, str) and scenario in self.recommended_presets:
+            where = "map files" if scenario == "mapfile" else f"the {scenario}"
+            preset = self.recommended_presets[scenario]
+            return f"; run it with --preset {preset} (its model card's preset for {where})"
+        if self.recommended_presets:
+            named = ", ".join(
+                f"--preset {p} for {w}" for w, p in sorted(self.recommended_presets.items())
+            )
+            return f"; its model card names no preset for {scenario or 'this world'} ({named})"
+        return (
+            "" if self.trained_preset is None else f"; run it with --preset {self.trained_preset}"
+        )
 
     def act(self, observation: Any, info: dict[str, Any] | None = None) -> np.ndarray:
         del info
@@ -77,13 +111,50 @@ def load_agent(path: str | Path, device: str = "cpu") -> tuple[Agent, RunConfig]
     """The agent of a checkpoint (or of a run directory's newest good checkpoint) on
     ``device``, whichever device it was trained on; one observation at a time acts
     fastest on the CPU, hence the default."""
-    return restore_from(Path(path), lambda checkpoint: restore_agent(checkpoint, device))[1]
+    loaded = load_agent_checkpoint(path, device)
+    return loaded.agent, loaded.config
+
+
+@dataclass(frozen=True)
+class LoadedAgent:
+    """An agent rebuilt from a checkpoint, with the checkpoint it came from and its step."""
+
+    agent: Agent
+    config: RunConfig
+    checkpoint: Path
+    step: int | None
+
+
+def load_agent_checkpoint(path: str | Path, device: str = "cpu") -> LoadedAgent:
+    """:func:`load_agent`, saying which checkpoint a run directory resolved to (and its step)."""
+    checkpoint, (agent, config, step) = restore_from(
+        Path(path), lambda candidate: _restore_with_step(candidate, device)
+    )
+    return LoadedAgent(agent, config, checkpoint, step)
+
+
+def _saved_step(path: Path, state: dict[str, Any]) -> int | None:
+    """The env step a checkpoint was saved at: its run state's, else its manifest's."""
+    run = state.get("run")
+    if isinstance(run, dict) and isinstance(run.get("step"), int):
+        return int(run["step"])
+    try:
+        step = json.loads((path / MANIFEST).read_text()).get("step")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return step if isinstance(step, int) else None
 
 
 def restore_agent(path: Path, device: str = "cpu") -> tuple[Agent, RunConfig]:
     """Rebuild the agent saved in checkpoint ``path``; a state that does not fit is refused."""
+    agent, config, _ = _restore_with_step(path, device)
+    return agent, config
+
+
+def _restore_with_step(path: Path, device: str) -> tuple[Agent, RunConfig, int | None]:
     state, _ = load_checkpoint(path, with_buffer=False)
     config = _config_of(path, state)
+    step = _saved_step(path, state)
     env = make_env(config)
     try:
         agent = make_agent(config, env.observation_space, env.action_space, resolve_device(device))
@@ -91,7 +162,7 @@ def restore_agent(path: Path, device: str = "cpu") -> tuple[Agent, RunConfig]:
         env.close()
     with refused_unless_it_fits(path, f"the saved {config.agent} state"):
         agent.load_state_dict(state["agent"])
-    return agent, config
+    return agent, config, step
 
 
 def _config_of(path: Path, state: dict[str, Any]) -> RunConfig:
@@ -112,16 +183,22 @@ def saved_run_config(path: str | Path) -> RunConfig:
 def training_world(config: RunConfig) -> str:
     """Where ``config`` trained, with the sensor its observations depend on and the preset
     that gives it, so a refused env says what to run the policy with."""
+    text, preset = described_training_world(config)
+    return text if preset is None else f"{text}; run it with --preset {preset}"
+
+
+def described_training_world(config: RunConfig) -> tuple[str, str | None]:
+    """Where ``config`` trained, with the sensor its observations depend on, and the
+    preset that gives that world (None where none does)."""
     saved = config.env_kwargs.get("config")
     if not isinstance(saved, dict) or "lidar" not in saved:
-        return config.env_id
+        return config.env_id, None
     world = EnvConfig.from_dict(saved)
     text = (
         f"{config.env_id} with cells of {world.cell_size:g} m and a "
         f"{world.lidar.observed_beams}-ray lidar to {world.lidar.max_range:g} m"
     )
-    preset = matching_preset(world)
-    return text if preset is None else f"{text}; run it with --preset {preset}"
+    return text, matching_preset(world)
 
 
 def load_policy_controller(
@@ -129,15 +206,19 @@ def load_policy_controller(
 ) -> PolicyController:
     """A controller for the checkpoint at ``path`` (sampling from ``seed`` if stochastic)."""
     torch.set_num_threads(1)
-    agent, config = load_agent(path)
-    env = make_env(config)
+    loaded = load_agent_checkpoint(path)
+    env = make_env(loaded.config)
     env.close()
     assert isinstance(env.action_space, gym.spaces.Box)
+    trained_on, preset = described_training_world(loaded.config)
     return PolicyController(
-        agent,
+        loaded.agent,
         env.action_space,
         deterministic=deterministic,
         observation_space=env.observation_space,
-        trained_on=training_world(config),
+        trained_on=trained_on,
         seed=seed,
+        trained_preset=preset,
+        checkpoint=str(loaded.checkpoint),
+        checkpoint_step=loaded.step,
     )

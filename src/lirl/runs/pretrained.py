@@ -4,8 +4,10 @@ A model is two files in ``lirl/models/``: ``NAME.pt`` (the encoder and actor
 state dicts, the run's config and the observation space, all plain tensors and
 values, so ``torch.load(weights_only=True)`` reads it and no code runs) and
 ``NAME.json`` (its card: what it was trained on, how long, the evaluation
-figures and the command that measured them, the SHA-256 of the weights).
-``--agent pretrained:NAME`` works wherever a checkpoint path does.
+figures and the command that measured them, the SHA-256 of the weights, and
+``presets``: the sensor preset it drives each world with, by scenario, which
+``lirl demo`` uses and a refused ``lirl eval`` suggests).
+``--agent pretrained:NAME`` works wherever a checkpoint path does (eval, demo, render).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from lirl.learners.sac import SAC
 from lirl.runs.checkpoint import file_sha256, load_checkpoint, resolve_checkpoint
 from lirl.runs.config import RunConfig, config_from_dict, config_to_dict
 from lirl.runs.factory import make_agent, make_env
-from lirl.runs.policy_controller import PolicyController, load_agent, training_world
+from lirl.runs.policy_controller import PolicyController, described_training_world, load_agent
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 PREFIX = "pretrained:"
@@ -110,14 +112,33 @@ def load_pretrained(
     torch.set_num_threads(1)
     agent = make_agent(config, space, action_space)
     agent.policy_modules().load_state_dict(payload["policy"])
+    trained_on, trained_preset = described_training_world(config)
+    steps = payload.get("trained_steps")
     return PolicyController(
         agent,
         action_space,
         deterministic=deterministic,
         observation_space=space,
-        trained_on=training_world(config),
+        trained_on=trained_on,
         seed=seed,
+        trained_preset=trained_preset,
+        recommended_presets=recommended_presets(name, models_dir),
+        checkpoint=str(models_dir / f"{name}.pt"),
+        checkpoint_step=int(steps) if isinstance(steps, int) else None,
     )
+
+
+def recommended_presets(name: str, models_dir: Path = MODELS_DIR) -> dict[str, str]:
+    """The sensor preset shipped model ``name`` drives each world with, by scenario
+    (``office``, ``warehouse``, ``mapfile``...): its card's ``presets``, the one place
+    that says so (``lirl demo`` and a refused ``lirl eval`` both read it)."""
+    card = available_models(models_dir).get(name, {})
+    presets = card.get("presets", {})
+    if not isinstance(presets, dict):
+        raise ValueError(
+            f"pretrained model {name!r}: its card's presets must map worlds to presets"
+        )
+    return {str(world): str(preset) for world, preset in presets.items()}
 
 
 def pretrained_run_config(name: str, models_dir: Path = MODELS_DIR) -> RunConfig:

@@ -1,4 +1,4 @@
-"""What a run reports while it trains: TensorBoard scalars, a rich progress bar, episodes.csv.
+"""What a run reports while it trains: TensorBoard scalars, progress, episodes.csv.
 
 Kept apart from the loop so the loop reads like Algorithm 1 and a test can
 run it silently (``progress=False``, no ``log_dir``).
@@ -17,16 +17,30 @@ import time
 from collections import deque
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import Any, TextIO
 
 import numpy as np
 
+from lirl.evaluation.progress import Progress
+
 
 class RunLog:
-    """TensorBoard writer + progress bar + recent-episode statistics."""
+    """TensorBoard writer + progress + recent-episode statistics.
+
+    The progress is a rich bar on a terminal and, without one (a log file, a pipe, CI),
+    a plain line every ``plain_every_s`` seconds (:class:`lirl.evaluation.progress.Progress`).
+    """
 
     def __init__(
-        self, log_dir: Path | None, total_steps: int, start_step: int, progress: bool
+        self,
+        log_dir: Path | None,
+        total_steps: int,
+        start_step: int,
+        progress: bool,
+        *,
+        stream: TextIO | None = None,
+        terminal: bool | None = None,
+        plain_every_s: float | None = None,
     ) -> None:
         self.writer: Any = None
         if log_dir is not None:
@@ -38,26 +52,15 @@ class RunLog:
         self.coverages: deque[float] = deque(maxlen=20)
         self._t0 = time.perf_counter()
         self._s0 = start_step
-        self._progress: Any = None
-        self._task: Any = None
+        self._progress: Progress | None = None
         if progress:
-            from rich.progress import (
-                BarColumn,
-                MofNCompleteColumn,
-                Progress,
-                TextColumn,
-                TimeRemainingColumn,
-            )
-
             self._progress = Progress(
-                TextColumn("[bold]train"),
-                BarColumn(),
-                MofNCompleteColumn(),
-                TextColumn("{task.fields[stats]}"),
-                TimeRemainingColumn(),
-            )
-            self._task = self._progress.add_task(
-                "train", total=total_steps, completed=start_step, stats=""
+                "train",
+                total_steps,
+                done=start_step,
+                stream=stream,
+                terminal=terminal,
+                every_s=plain_every_s,
             )
 
     def __enter__(self) -> RunLog:
@@ -75,7 +78,7 @@ class RunLog:
 
     def close(self) -> None:
         if self._progress is not None:
-            self._progress.stop()
+            self._progress.close()
             self._progress = None
         if self.writer is not None:
             self.writer.close()
@@ -84,7 +87,15 @@ class RunLog:
     def steps_per_second(self, step: int) -> float:
         return (step - self._s0) / max(time.perf_counter() - self._t0, 1e-9)
 
+    def finish(self, step: int) -> None:
+        """The loop has stopped at ``step``: the progress shows where (it ticks only every
+        ``log_every`` steps), before its last line."""
+        if self._progress is not None:
+            self._progress.update(step)
+
     def episode(self, step: int, episode_return: float, coverage: float | None) -> None:
+        if self._progress is not None:  # between ticks too: a plain line stays on time
+            self._progress.update(step)
         self.returns.append(episode_return)
         self.scalar("episode/return", episode_return, step)
         if coverage is not None:
@@ -110,7 +121,7 @@ class RunLog:
             stats += f"  return {np.mean(self.returns):8.2f}"
         if self.coverages:
             stats += f"  coverage {100 * np.mean(self.coverages):5.1f}%"
-        self._progress.update(self._task, completed=step, stats=stats)
+        self._progress.update(step, stats)
 
 
 class EpisodeCsv:

@@ -98,6 +98,7 @@ def learn(run: Run) -> None:
                 _on_policy(run, log, episodes)
             else:
                 _off_policy(run, log, episodes)
+            log.finish(run.state.step)
         except DivergenceError as error:
             where = run.last_checkpoint or "none written yet"
             raise DivergenceError(

@@ -83,6 +83,31 @@ def coverage_reach(config: EnvConfig) -> tuple[float, bool]:
     return config.coverage.sensing_range, True
 
 
+def nothing_reachable(config: EnvConfig, cell: float) -> str:
+    """Why a drivable start reaches no area: most often cells too coarse for the coverage reach.
+
+    :func:`reachable_cells` counts a cell within reach − cell/2 of a drivable cell's
+    centre, so above a cell of twice the reach (the tool radius when mowing, the
+    sensing range when exploring) not even the cell the robot stands in counts.
+    """
+    reach, line_of_sight = coverage_reach(config)
+    if reach >= 0.5 * cell:
+        return "no free area is reachable from the start pose"
+    largest = 2.0 * reach
+    what = "sensing range" if line_of_sight else "tool radius"
+    fix = f"--set cell_size={largest:g} or finer"
+    if config.map_path is not None:
+        fix += (
+            f" (the map resampled to finer cells), or --meters-per-pixel {largest:g} or finer "
+            "if the map is drawn that fine"
+        )
+    return (
+        f"cells of {cell:g} m are too coarse for this robot: a cell counts as covered when "
+        f"its centre lies within the {what} ({reach:g} m) less half a cell of a drivable "
+        f"cell's centre, so cells may be at most 2 × {reach:g} = {largest:g} m; use {fix}"
+    )
+
+
 class MapFacts:
     """What a fixed map determines for one robot and coverage reach, computed once.
 
@@ -307,7 +332,7 @@ class World:
         self.reachable = reachable
         self.reachable_cells = int(reachable.sum())
         if self.reachable_cells == 0:
-            raise ValueError("no free area is reachable from the start pose")
+            raise ValueError(nothing_reachable(self.config, self.cell_size))
 
     def _channels(self) -> NDArray[np.uint8]:
         return np.stack([self.covered, self.known_obstacle, self.frontier], axis=-1)
