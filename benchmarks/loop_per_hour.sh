@@ -9,10 +9,11 @@
 #
 #   benchmarks/loop_per_hour.sh ARM SEED TOTAL_SECONDS OUT_ROOT [lirl train options...]
 #   benchmarks/loop_per_hour.sh default 0 3600 runs/loop
-#   benchmarks/loop_per_hour.sh envs16 0 3600 runs/loop --envs 16 --update-every 16
-#   benchmarks/loop_per_hour.sh envs32c 0 3600 runs/loop --envs 32 --update-every 32 --compile
+#   benchmarks/loop_per_hour.sh envs16 0 3600 runs/loop --envs 16 --set update_every=16
+#   benchmarks/loop_per_hour.sh envs32c 0 3600 runs/loop --config fast-cpu-loop
 #
-# Writes OUT_ROOT/ARM-sSEED/{run/,eval_<seconds>_{mean,sampled}.json,slices.csv}.
+# Writes OUT_ROOT/ARM-sSEED/{run/,eval_<seconds>_{mean,sampled}.json,slices.csv};
+# benchmarks/loop_per_hour_report.py OUT_ROOT tabulates and plots them.
 set -euo pipefail
 arm=$1 seed=$2 total=$3 root=$4
 shift 4
@@ -33,9 +34,9 @@ while (( done_s < total )); do
         lirl train --resume "$run" --max-seconds "$SLICE" --steps 100000000 --no-progress
     else
         lirl train --agent sac --map "$MAPS/train_2_8.png" --meters-per-pixel 0.0375 \
-            --preset rl-cpp --curriculum benchmarks/curricula/rl_cpp_rooms.toml \
-            --steps 100000000 --learning-starts 2000 --checkpoint-every 20000 \
-            --eval-every 100000000 --seed "$seed" --max-seconds "$SLICE" --out "$run" \
+            --preset rl-cpp --set curriculum=benchmarks/curricula/rl_cpp_rooms.toml \
+            --steps 100000000 --set learning_starts=2000 --set checkpoint_every=20000 \
+            --set eval_every=100000000 --seed "$seed" --max-seconds "$SLICE" --out "$run" \
             --no-progress "$@"
     fi
     echo "$done_s,$(cut -d' ' -f1 /proc/loadavg),$(date -Is)" >> "$out/slices.csv"
