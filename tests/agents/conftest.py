@@ -96,7 +96,8 @@ SMALL_ENCODER = EncoderConfig(conv_channels=12, conv_layers=1, lidar_hidden=16, 
 
 
 def tiny_map_run(world: EnvConfig, **overrides: Any) -> RunConfig:
-    """A SAC run on ``world`` small enough for a unit test (no updates unless asked)."""
+    """A SAC run on ``world`` small enough for a unit test (updates from step 10: a run
+    must train something, and the shortest of these runs takes 10 steps)."""
     base = RunConfig(
         agent="sac",
         env_id="lirl/MapFile-v0",
@@ -104,7 +105,7 @@ def tiny_map_run(world: EnvConfig, **overrides: Any) -> RunConfig:
         total_steps=20,
         n_envs=1,
         buffer_capacity=200,
-        learning_starts=100,
+        learning_starts=10,
         eval_episodes=0,
         progress=False,
         encoder=SMALL_ENCODER,

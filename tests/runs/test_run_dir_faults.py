@@ -30,7 +30,7 @@ from lirl.runs.checkpoint import (
 from lirl.runs.config import DaggerConfig, check_trains
 from lirl.runs.errors import RunDirError
 from lirl.runs.run_build import build_run
-from lirl.runs.run_dir import asides
+from lirl.runs.run_dir import asides, saved_config
 from lirl.runs.run_state import payload
 from lirl.runs.training_loop import train
 from tests.agents.test_training import tiny
@@ -113,6 +113,17 @@ def test_a_killed_overwrite_is_undone_by_a_new_start_which_then_refuses(tmp_path
         "step_0000000040",
         "step_0000000080",
     ]
+
+
+def test_a_resume_command_reads_the_settings_of_the_run_a_killed_overwrite_set_aside(
+    tmp_path: Path,
+) -> None:
+    train(CONFIG, tmp_path)
+    _killed_after_build(tiny("ddpg", total_steps=40), tmp_path, overwrite=True)
+    assert '"agent": "ddpg"' in (tmp_path / "config.json").read_text()  # the new run's
+    with pytest.warns(UserWarning, match="interrupted --overwrite"):
+        assert saved_config(tmp_path).agent == "sac"  # what `lirl train --resume` reads first
+    assert asides(tmp_path) == []
 
 
 def test_the_old_run_goes_once_the_new_run_has_a_checkpoint_even_if_killed_then(

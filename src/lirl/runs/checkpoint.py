@@ -18,7 +18,14 @@ wrong-shape replay array, a state dict of the wrong structure), and
 A writer killed mid-save leaves ``.step_<N>.partial-<pid>``;
 :func:`remove_stale_partials` removes those whose process is gone. A save
 that fails (a full disk) removes its partial directory, keeps every earlier
-checkpoint and says so in one line.
+checkpoint and says so in one line. Retention renames a checkpoint to
+``.step_<N>.deleting-<pid>`` before deleting it, and a save that replaces one
+(a re-save of a step, a new best) renames the old one to
+``.<name>.superseded-<pid>`` first: a kill mid-delete never leaves a half
+checkpoint under a ``step_<N>`` name, and a kill between the two renames gives the
+superseded one back. A resume sets a checkpoint whose files do not match its
+manifest aside as ``step_<N>.corrupt`` (:func:`set_aside_corrupt`): it is never
+loaded or counted among the kept ones again, and never deleted.
 """
 
 from __future__ import annotations
@@ -39,7 +46,7 @@ from typing import Any, TypeVar
 import numpy as np
 import torch
 
-from lirl.runs.errors import CheckpointError
+from lirl.runs.errors import CheckpointError, CorruptCheckpointError
 
 FORMAT = 1
 STATE = "state.pt"
@@ -47,7 +54,9 @@ BUFFER = "buffer.npz"
 MANIFEST = "manifest.json"
 BEST = "best"  # checkpoints/best: the best periodic evaluation so far
 _PREFIX = "step_"
-_PARTIAL = re.compile(r"^\.(?:step_\d+|best)\.partial-(\d+)$")
+# A writer's leftovers: a checkpoint being written, being deleted, or just replaced.
+_PARTIAL = re.compile(r"^\.(step_\d+|best)\.(partial|deleting|superseded)-(\d+)$")
+CORRUPT = ".corrupt"  # step_<N>.corrupt: set aside by a resume, never loaded again
 _NO_SPACE = (errno.ENOSPC, errno.EDQUOT)
 
 
@@ -81,14 +90,25 @@ def save_checkpoint(
 ) -> Path:
     """Write checkpoint ``step`` atomically and keep only the newest ``keep``.
 
-    The checkpoint just written is never among the ones removed, whatever
-    other steps the directory holds.
+    The checkpoint just written (the last good one) is never among the ones removed,
+    whatever other steps the directory holds; checkpoints set aside as corrupt are not
+    counted. Each one removed is renamed out of the ``step_<N>`` names first, so a kill
+    mid-delete leaves no half checkpoint that a resume would try.
     """
     final = _write_atomically(checkpoint_dir(run_dir, step), step, state, buffer_arrays)
     older = [p for p in list_checkpoints(run_dir) if p != final]
     for old in older[: max(0, len(older) - (keep - 1))]:
-        shutil.rmtree(old, ignore_errors=True)
+        _remove(old, "deleting")
     return final
+
+
+def _remove(path: Path, why: str) -> None:
+    """Rename ``path`` to ``.<name>.<why>-<pid>`` (atomic), then delete it."""
+    doomed = path.parent / f".{path.name}.{why}-{os.getpid()}"
+    if doomed.exists():
+        shutil.rmtree(doomed)
+    os.replace(path, doomed)
+    shutil.rmtree(doomed, ignore_errors=True)
 
 
 def save_best(run_dir: Path, step: int, state: Mapping[str, Any]) -> Path:
@@ -112,10 +132,15 @@ def _write_atomically(
     except OSError as error:
         shutil.rmtree(tmp, ignore_errors=True)
         raise CheckpointError(f"could not write checkpoint {final}: {_why(error)}") from error
+    old = final.parent / f".{final.name}.superseded-{os.getpid()}"
     if final.exists():  # a re-save of the same step (e.g. after resume), or a new best
-        shutil.rmtree(final)
+        if old.exists():
+            shutil.rmtree(old)
+        os.replace(final, old)  # a kill before the next rename gets it back (stale partials)
     os.replace(tmp, final)
     _fsync(final.parent)
+    if old.exists():
+        shutil.rmtree(old, ignore_errors=True)
     return final
 
 
@@ -157,9 +182,11 @@ def step_of(path: Path) -> int | None:
 
 
 def remove_stale_partials(run_dir: Path) -> list[Path]:
-    """Remove the ``.step_*.partial-<pid>`` and ``.best.partial-<pid>`` folders left by writers
-    that are gone; returns them.
+    """Remove the ``.step_*.partial-<pid>`` and ``.best.partial-<pid>`` folders (and the
+    ``.deleting-<pid>`` ones) left by writers that are gone; returns them.
 
+    A ``.<name>.superseded-<pid>`` folder is a complete checkpoint its writer was replacing
+    when it died: it is renamed back to ``<name>`` if nothing took that name, else removed.
     A partial whose process is still alive is another writer's save in flight
     and is left alone (a dead writer's pid reused by another process is kept
     too: the safe side).
@@ -168,10 +195,41 @@ def remove_stale_partials(run_dir: Path) -> list[Path]:
     removed = []
     for path in sorted(root.iterdir()) if root.is_dir() else []:
         match = _PARTIAL.match(path.name)
-        if match and not _alive(int(match.group(1))):
-            shutil.rmtree(path, ignore_errors=True)
-            removed.append(path)
+        if not match or _alive(int(match.group(3))):
+            continue
+        name, kind = match.group(1), match.group(2)
+        if kind == "superseded" and not (root / name).exists():
+            os.replace(path, root / name)
+            continue
+        shutil.rmtree(path, ignore_errors=True)
+        removed.append(path)
     return removed
+
+
+def is_partial(path: Path) -> bool:
+    """Whether ``path`` is a checkpoint being written or deleted (a superseded one, complete,
+    is not: :func:`remove_stale_partials` may give it back)."""
+    match = _PARTIAL.match(Path(path).name)
+    return match is not None and match.group(2) != "superseded"
+
+
+def set_aside_corrupt(path: Path) -> Path:
+    """Rename a damaged checkpoint ``step_<N>`` to ``step_<N>.corrupt`` (``.corrupt-2``, … if
+    taken): kept for a look, never loaded or counted among the kept checkpoints again."""
+    target = corrupt_name(path)
+    os.replace(path, target)
+    _fsync(target.parent)
+    return target
+
+
+def corrupt_name(path: Path) -> Path:
+    """The first free ``<name>.corrupt[-k]`` beside ``path``."""
+    path = Path(path)
+    target, k = path.with_name(path.name + CORRUPT), 1
+    while target.exists():
+        k += 1
+        target = path.with_name(f"{path.name}{CORRUPT}-{k}")
+    return target
 
 
 def _alive(pid: int) -> bool:
@@ -201,25 +259,25 @@ def verify_checkpoint(path: Path) -> dict[str, Any]:
     path = Path(path)
     manifest_path = path / MANIFEST
     if not manifest_path.is_file():
-        raise CheckpointError(f"{path}: no {MANIFEST}; not a complete checkpoint")
+        raise CorruptCheckpointError(f"{path}: no {MANIFEST}; not a complete checkpoint")
     try:
         manifest = json.loads(manifest_path.read_text())
         files = dict(manifest["files"])
     except (ValueError, KeyError, TypeError) as error:
-        raise CheckpointError(f"{manifest_path}: unreadable manifest ({error})") from error
+        raise CorruptCheckpointError(f"{manifest_path}: unreadable manifest ({error})") from error
     if manifest.get("format") != FORMAT:
         raise CheckpointError(f"{path}: checkpoint format {manifest.get('format')} != {FORMAT}")
     for name, meta in files.items():
         file = path / name
         if not file.is_file():
-            raise CheckpointError(f"{path}: {name} is missing")
+            raise CorruptCheckpointError(f"{path}: {name} is missing")
         size = file.stat().st_size
         if size != meta["bytes"]:
-            raise CheckpointError(
+            raise CorruptCheckpointError(
                 f"{file}: {size} bytes, manifest says {meta['bytes']} (truncated or replaced)"
             )
         if file_sha256(file) != meta["sha256"]:
-            raise CheckpointError(f"{file}: SHA-256 does not match the manifest (tampered)")
+            raise CorruptCheckpointError(f"{file}: SHA-256 does not match the manifest (tampered)")
     return manifest
 
 

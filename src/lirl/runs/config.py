@@ -221,6 +221,24 @@ class RunConfig:
         )
 
 
+def check_trains(config: RunConfig) -> None:
+    """Refuse a run that would take random steps and never update: ``learning_starts``
+    beyond ``total_steps``. Checked when a run starts or resumes (a config on its way
+    there, such as a benchmark's before its own step budget, may hold any pair).
+
+    Off-policy agents only: PPO has no ``learning_starts`` (it updates after every
+    rollout); a DAgger warm start trains the actor whatever the SAC loop does.
+    """
+    if config.agent == "ppo" or config.warm_start is not None:
+        return
+    _require(
+        config.learning_starts <= config.total_steps,
+        f"learning_starts ({config.learning_starts}) is larger than total_steps "
+        f"({config.total_steps}): the run would take random steps and train nothing; "
+        "lower learning_starts or raise total_steps",
+    )
+
+
 # The config sections each agent reads; the others change nothing for its runs.
 _AGENT_SECTIONS = {
     "sac": ("sac",),

@@ -9,6 +9,11 @@ class CheckpointError(ValueError):
     """A checkpoint is missing, truncated, tampered with or from another setup."""
 
 
+class CorruptCheckpointError(CheckpointError):
+    """A checkpoint's files do not match its manifest (truncated, edited, missing): damaged
+    whatever code reads it, unlike contents a loader refuses."""
+
+
 class RunDirError(ValueError):
     """A run directory cannot be used as asked (it holds another run, or none to resume)."""
 

@@ -8,6 +8,7 @@ into them, refusing contents that do not fit.
 
 from __future__ import annotations
 
+from contextlib import closing
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -21,14 +22,26 @@ from lirl.runs.checkpoint import (
     refused_unless_it_fits,
     remove_stale_partials,
     restore_newest,
+    set_aside_corrupt,
 )
-from lirl.runs.config import RunConfig, config_from_dict
+from lirl.runs.config import RunConfig, check_trains, config_from_dict
 from lirl.runs.device import resolve_device
-from lirl.runs.errors import CheckpointError, RunDirError
+from lirl.runs.errors import CheckpointError, CorruptCheckpointError, RunDirError
 from lirl.runs.factory import action_dim, make_agent, make_env, make_training_env
 from lirl.runs.initial_weights import load_initial_weights
 from lirl.runs.prior_data import record_planner
-from lirl.runs.run_dir import check_new_run, claim_run_dir, clear_run, resume_settings, write_config
+from lirl.runs.run_dir import (
+    asides,
+    check_new_run,
+    claim_run_dir,
+    clear_run,
+    holds_checkpoint,
+    recover_aside,
+    restore_aside,
+    resume_settings,
+    set_aside,
+    write_config,
+)
 from lirl.runs.run_state import Run, RunState, best_kept
 from lirl.world.env import CoverageEnv
 
@@ -38,32 +51,51 @@ def build_run(
 ) -> Run:
     """A fresh run in ``out_dir``, or (``resume``) its newest checkpoint that loads.
 
-    A fresh run refuses a directory holding another run unless ``overwrite``;
-    a resume refuses a ``config`` that differs from the saved one in anything
-    but :data:`~lirl.runs.run_dir.RESUMABLE` settings.
+    A fresh run refuses a directory holding another run unless ``overwrite``
+    (the files of a start that wrote no checkpoint are replaced); a resume refuses a
+    ``config`` that differs from the saved one in anything but
+    :data:`~lirl.runs.run_dir.RESUMABLE` settings, and a target at or below the
+    step it resumes from. An overwritten run is set aside, not deleted: the new
+    run's first checkpoint deletes it (:func:`~lirl.runs.run_state.save`), and a
+    failure before that puts it back (:meth:`~lirl.runs.run_state.Run.release`).
     """
     out_dir = Path(out_dir)
     if resume:
         lock = claim_run_dir(out_dir)  # before reading what another process may be writing
     else:
+        if asides(out_dir):  # an --overwrite killed before its first checkpoint: undo it
+            with closing(claim_run_dir(out_dir)):  # (refused if another process holds it)
+                recover_aside(out_dir)
         check_new_run(out_dir, overwrite)
+        check_trains(config)
         parts = _parts(config)  # a config or env that fails to build leaves no directory
         if config.init_from is not None:  # and neither do weights that do not fit
             load_initial_weights(parts.agent, config)
         lock = claim_run_dir(out_dir)
+    aside = None
     try:
+        recover_aside(out_dir)
         if resume:
             run = _resume(config, out_dir)
         else:
+            # Again, now that the directory is held; only now is anything of it moved.
+            if check_new_run(out_dir, overwrite):
+                if holds_checkpoint(out_dir):
+                    aside = set_aside(out_dir)  # deleted by the new run's first checkpoint
+                else:
+                    clear_run(out_dir)  # a failed start's files: not a run
             state = RunState.fresh(config)
             run = Run(config, out_dir, parts.agent, state, parts.buffer, parts.device, parts.mirror)
-            if overwrite:  # only now: a config or env that fails to build leaves the old run
-                clear_run(out_dir)
+            run.replaced = aside
         run.lock = lock
         run.prior = _record_prior(run.config)
         write_config(out_dir, run.config)
     except BaseException:
-        lock.close()
+        try:
+            if aside is not None:
+                restore_aside(out_dir, aside)
+        finally:
+            lock.close()
         raise
     return run
 
@@ -124,12 +156,34 @@ def _mirror(config: RunConfig, env: gym.Env[Any, Any]) -> Mirror | None:
 
 
 def _resume(wanted: RunConfig, out_dir: Path) -> Run:
+    """The newest checkpoint that loads, as a run to continue.
+
+    A checkpoint whose files do not match its manifest is damaged for good: it is set
+    aside as ``step_<N>.corrupt``, never loaded or counted among the kept ones again.
+    """
     if not (out_dir / "checkpoints").is_dir():
         raise RunDirError(
-            f"{out_dir}: no checkpoints to resume from; start the run again with --overwrite"
+            f"{out_dir}: no checkpoints to resume from; start the run again (a new start "
+            "replaces a directory that holds no checkpoint)"
         )
     remove_stale_partials(out_dir)
-    return restore_newest(out_dir, lambda path: _restore(path, wanted, out_dir))[1]
+
+    def restore(path: Path) -> Run:
+        try:
+            return _restore(path, wanted, out_dir)
+        except CorruptCheckpointError as error:
+            aside = set_aside_corrupt(path)
+            raise CorruptCheckpointError(f"{error}; set aside as {aside.name}") from error
+
+    run = restore_newest(out_dir, restore)[1]
+    step, target = run.state.step, run.config.total_steps
+    if target <= step:  # refused before anything is written
+        raise RunDirError(
+            f"{out_dir}: the run is at step {step} and the target is {target} steps: "
+            f"nothing to train; resume it with a larger --steps (above {step})"
+        )
+    check_trains(run.config)
+    return run
 
 
 def _restore(path: Path, wanted: RunConfig, out_dir: Path) -> Run:

@@ -7,13 +7,19 @@ Layout (docs/runs.md)::
     episodes.csv       one row per finished training episode
     tb/                TensorBoard events
     .lock              held by the process training the run (its pid inside)
+    .replaced-<stamp>/ the run an --overwrite replaces, until the new run's first checkpoint
 
 One process trains a run at a time: a second ``lirl train`` on the same directory
 (a resume started twice) is refused while the first holds the lock. A new run
-refuses a directory that holds any of the files above (two runs mixed in one
-directory cannot be told apart afterwards) unless asked to overwrite, which
-removes them all first. A resume keeps the saved settings: it may change only
-how the run is executed and recorded (:data:`RESUMABLE`), never what it learns.
+refuses a directory that holds another run (two runs mixed in one directory
+cannot be told apart afterwards) unless asked to overwrite; the files of a start
+that never wrote a checkpoint are not a run, and a new start replaces them. An
+overwrite moves the old run aside (:func:`set_aside`) and deletes it only once the
+new run has saved its first checkpoint; a failure before that puts it back
+(:func:`restore_aside`), and a kill before that is undone by the next command in
+the directory (:func:`recover_aside`). A resume keeps the saved settings: it may
+change only how the run is executed and recorded (:data:`RESUMABLE`), never what
+it learns.
 """
 
 from __future__ import annotations
@@ -21,11 +27,14 @@ from __future__ import annotations
 import fcntl
 import json
 import os
+import re
 import shutil
+import time
+import warnings
 from pathlib import Path
 from typing import IO, Any
 
-from lirl.runs.checkpoint import load_checkpoint, restore_newest
+from lirl.runs.checkpoint import is_partial, list_checkpoints, load_checkpoint, restore_newest
 from lirl.runs.config import (
     RunConfig,
     config_differences,
@@ -38,6 +47,9 @@ from lirl.runs.errors import ResumeConflictError, RunDirError
 CONFIG = "config.json"
 LOCK = ".lock"
 RUN_FILES = (CONFIG, "checkpoints", "episodes.csv", "tb")
+# An old run set aside by --overwrite: being moved (replacing), moved (replaced), being put
+# back (restoring). Hidden folders of the run directory, so on its filesystem.
+_ASIDE = re.compile(r"^\.(replacing|replaced|restoring)-(.+)$")
 
 # How a run is executed and recorded, not what it learns: a resume may change these.
 RESUMABLE = frozenset(
@@ -90,24 +102,149 @@ def claim_run_dir(run_dir: Path) -> IO[str]:
     return handle
 
 
-def check_new_run(run_dir: Path, overwrite: bool) -> None:
-    """Refuse to start a run over another one unless ``overwrite``."""
+def check_new_run(run_dir: Path, overwrite: bool) -> bool:
+    """Refuse to start a run over another one unless ``overwrite``; returns whether
+    ``run_dir`` holds run files the new run replaces.
+
+    A start that never wrote a checkpoint (it failed, or was killed, before its first)
+    left no run: its files are replaced without ``overwrite``, as long as the directory
+    holds nothing but lirl's own (:func:`is_failed_start`).
+    """
     held = run_contents(run_dir)
-    if held and not overwrite:
+    if not held:
+        return False
+    if not overwrite and not is_failed_start(run_dir):
         raise RunDirError(
             f"{run_dir} already holds a run ({', '.join(held)}); continue it with "
             f"--resume {run_dir}, or replace it with --overwrite"
         )
+    return True
+
+
+def holds_checkpoint(run_dir: Path) -> bool:
+    """Whether ``checkpoints/`` holds anything but writers' partial folders: a step, a best,
+    a checkpoint set aside as corrupt."""
+    root = Path(run_dir) / "checkpoints"
+    return root.is_dir() and any(not is_partial(p) for p in root.iterdir())
+
+
+def is_failed_start(run_dir: Path) -> bool:
+    """Whether ``run_dir`` holds only what a start that wrote no checkpoint leaves:
+    config.json, episodes.csv, tb/, .lock and checkpoints/ with partial folders at most."""
+    own = {*RUN_FILES, LOCK}
+    entries = list(Path(run_dir).iterdir())
+    return all(p.name in own for p in entries) and not holds_checkpoint(run_dir)
 
 
 def clear_run(run_dir: Path) -> None:
     """Remove every file of the run in ``run_dir`` (other files there are left alone)."""
     for name in RUN_FILES:
-        path = Path(run_dir) / name
-        if path.is_dir():
-            shutil.rmtree(path)
-        elif path.exists():
-            path.unlink()
+        _remove(Path(run_dir) / name)
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    elif path.exists() or path.is_symlink():
+        path.unlink()
+
+
+def asides(run_dir: Path) -> list[Path]:
+    """The old runs an --overwrite set aside in ``run_dir`` (none unless it was interrupted)."""
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        return []
+    return sorted(p for p in run_dir.iterdir() if _ASIDE.match(p.name) and p.is_dir())
+
+
+def set_aside(run_dir: Path) -> Path:
+    """Move the run in ``run_dir`` into ``.replaced-<stamp>/`` there; returns that folder.
+
+    Each file is moved by a rename into ``.replacing-<stamp>/``, which is renamed
+    ``.replaced-`` once all are in: a kill mid-move leaves a ``.replacing-`` folder that
+    :func:`recover_aside` empties back, and once it is ``.replaced-`` every run file
+    in ``run_dir`` is the new run's. Call it holding the directory (:func:`claim_run_dir`).
+    """
+    run_dir = Path(run_dir)
+    stamp = f"{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}"
+    moving = run_dir / f".replacing-{stamp}"
+    moving.mkdir()
+    for name in RUN_FILES:
+        if os.path.lexists(run_dir / name):
+            os.replace(run_dir / name, moving / name)
+    aside = run_dir / f".replaced-{stamp}"
+    os.replace(moving, aside)
+    _fsync_dir(run_dir)
+    return aside
+
+
+def restore_aside(run_dir: Path, aside: Path) -> None:
+    """Put the run set aside in ``aside`` back, removing the new run's files first.
+
+    ``.replaced-`` is renamed ``.restoring-`` once the new run's files are gone, so a
+    kill at any point leaves a state :func:`recover_aside` finishes.
+    """
+    run_dir, aside = Path(run_dir), Path(aside)
+    match = _ASIDE.match(aside.name)
+    if match is None:
+        raise ValueError(f"{aside} is not a run set aside by --overwrite")
+    if match.group(1) == "replaced":
+        clear_run(run_dir)  # the new run's files; the old run's are all in `aside`
+        restoring = run_dir / f".restoring-{match.group(2)}"
+        os.replace(aside, restoring)
+        aside = restoring
+    for entry in sorted(aside.iterdir()):
+        target = run_dir / entry.name
+        _remove(target)  # nothing is there: the new run's files are gone (or never were)
+        os.replace(entry, target)
+    aside.rmdir()
+    _fsync_dir(run_dir)
+
+
+def discard_aside(aside: Path) -> None:
+    """Delete the old run an --overwrite set aside: the new run has its first checkpoint."""
+    shutil.rmtree(aside, ignore_errors=True)
+
+
+def recover_aside(run_dir: Path) -> None:
+    """Finish an --overwrite that was killed with the old run set aside (hold the directory).
+
+    If the new run saved a checkpoint, the old run is deleted; otherwise the new run's
+    files are and the old run is put back as it was, with a warning.
+    """
+    for aside in asides(run_dir):
+        if aside.name.startswith(".replaced-") and list_checkpoints(run_dir):
+            discard_aside(aside)
+            continue
+        restore_aside(run_dir, aside)
+        warnings.warn(
+            f"{run_dir}: an interrupted --overwrite had set this run aside before the new "
+            "run's first checkpoint; it is restored",
+            stacklevel=2,
+        )
+
+
+def recover_if_free(run_dir: Path) -> None:
+    """:func:`recover_aside` if ``run_dir`` holds an aside and no process holds ``run_dir``
+    (one that does may be the --overwrite itself)."""
+    if not asides(run_dir):
+        return
+    try:
+        lock = claim_run_dir(run_dir)
+    except RunDirError:
+        return
+    try:
+        recover_aside(run_dir)
+    finally:
+        lock.close()
+
+
+def _fsync_dir(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def write_config(run_dir: Path, config: RunConfig) -> None:
@@ -119,9 +256,12 @@ def saved_config(run_dir: Path) -> RunConfig:
     """The settings a resume of ``run_dir`` starts from: config.json, else the newest checkpoint's.
 
     config.json is only a starting point: the resume itself compares against
-    the checkpoint it loads, so an edited config.json cannot change a run.
+    the checkpoint it loads, so an edited config.json cannot change a run. An
+    --overwrite killed before its new run's first checkpoint is undone first (when no
+    process holds the directory), so the settings read are the run's that a resume gets.
     """
     run_dir = Path(run_dir)
+    recover_if_free(run_dir)
     path = run_dir / CONFIG
     if path.is_file():
         try:

@@ -26,6 +26,7 @@ from lirl.runs.checkpoint import (
 )
 from lirl.runs.config import RunConfig, config_to_dict
 from lirl.runs.errors import CheckpointError
+from lirl.runs.run_dir import discard_aside, restore_aside
 from lirl.world.curriculum import CurriculumProgress
 
 
@@ -108,12 +109,23 @@ class Run:
     # Settings a resume changed: dotted config path → (saved, new).
     changes: dict[str, tuple[Any, Any]] = field(default_factory=dict)
     lock: IO[str] | None = None  # run_dir.claim_run_dir's hold on out_dir
+    # The run this one replaces (--overwrite), set aside until this one's first checkpoint.
+    replaced: Path | None = None
 
     def release(self) -> None:
-        """Let another process train this run directory."""
-        if self.lock is not None:
-            self.lock.close()
-            self.lock = None
+        """Let another process train this run directory.
+
+        A run that replaced another (``--overwrite``) and saved no checkpoint (it
+        failed first) puts the old run back before letting go.
+        """
+        try:
+            if self.replaced is not None:
+                aside, self.replaced = self.replaced, None
+                restore_aside(self.out_dir, aside)
+        finally:
+            if self.lock is not None:
+                self.lock.close()
+                self.lock = None
 
 
 def payload(run: Run) -> dict[str, Any]:
@@ -126,10 +138,15 @@ def payload(run: Run) -> dict[str, Any]:
 
 
 def save(run: Run) -> Path:
+    """Write the run's checkpoint; the first one of a run that replaced another
+    (``--overwrite``) deletes the old run, set aside until now."""
     arrays = run.buffer.state_arrays() if run.buffer is not None else None
     run.last_checkpoint = save_checkpoint(
         run.out_dir, run.state.step, payload(run), arrays, keep=run.config.keep_checkpoints
     )
+    if run.replaced is not None:
+        aside, run.replaced = run.replaced, None
+        discard_aside(aside)
     return run.last_checkpoint
 
 
