@@ -1,0 +1,139 @@
+"""How much of the next observation the robot's own motion predicts (issue 21).
+
+Drives held-out office variants (``scenario_config("office", map_seed=s)``, seeds used
+nowhere else) with uniform random actions and prints, for 1..5 steps open loop from
+every recorded frame, the mean squared error over the maps in [0, 1] of:
+
+* repeating the last frame;
+* the kinematic warp from the actions alone (``lirl.world.egocentric_warp.warp_maps``,
+  applied k times), collisions unknown to it;
+* the same warp to the true next poses (the env's ``info["pose"]``), the part of the
+  error that is not the motion's;
+
+then the warp's error per channel, the command line and the 1-minute load average.
+
+    python benchmarks/warp_prediction_error.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shlex
+import sys
+import time
+
+import numpy as np
+
+from lirl.world.config import EnvConfig
+from lirl.world.egocentric_warp import warp_maps
+from lirl.world.env import CoverageEnv
+from lirl.world.kernels import CHANNELS
+from lirl.world.scenarios import scenario_config
+
+HORIZON = 5
+CHANNEL_NAMES = ("coverage", "obstacle", "frontier")
+
+
+def pose_in_frame(before: np.ndarray, after: np.ndarray) -> np.ndarray:
+    """(dx, dy, dθ) of ``after`` in the robot's frame at ``before``, per row."""
+    d = after[:, :2] - before[:, :2]
+    c, s = np.cos(before[:, 2]), np.sin(before[:, 2])
+    turn = np.angle(np.exp(1j * (after[:, 2] - before[:, 2])))
+    return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], turn], axis=1)
+
+
+def record(seed: int, steps: int) -> tuple[EnvConfig, dict[str, np.ndarray]]:
+    """Maps, actions, poses and episode numbers of ``steps`` random steps on one variant."""
+    env = CoverageEnv(scenario_config("office", map_seed=seed))
+    obs, info = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    maps, actions, poses, episodes = [obs["maps"]], [], [info["pose"]], [0]
+    episode = 0
+    for _ in range(steps):
+        action = rng.uniform(-1, 1, 2).astype(np.float32)
+        obs, _, terminated, truncated, info = env.step(action)
+        actions.append(action)
+        maps.append(obs["maps"])
+        poses.append(info["pose"])
+        episodes.append(episode)
+        if terminated or truncated:  # the next frame starts a new episode
+            episode += 1
+            obs, info = env.reset()
+            actions.append(np.zeros(2, np.float32))
+            maps.append(obs["maps"])
+            poses.append(info["pose"])
+            episodes.append(episode)
+    actions.append(np.zeros(2, np.float32))
+    return env.config, {
+        "maps": np.stack(maps),
+        "actions": np.stack(actions),
+        "poses": np.array(poses, dtype=np.float64),
+        "episodes": np.array(episodes),
+    }
+
+
+def errors(config: EnvConfig, run: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Squared errors summed per horizon and channel, and the number of windows."""
+    maps, actions, poses, episodes = run["maps"], run["actions"], run["poses"], run["episodes"]
+    starts = np.array(
+        [t for t in range(len(maps) - HORIZON) if episodes[t] == episodes[t + HORIZON]]
+    )
+    channels = maps.shape[1]
+    sums = {name: np.zeros((HORIZON, channels)) for name in ("repeat", "actions", "poses")}
+    last = maps[starts].astype(np.float64) / 255.0
+    from_actions = maps[starts]
+    from_poses = maps[starts]
+    for k in range(1, HORIZON + 1):
+        step = starts + k - 1
+        change = pose_in_frame(poses[step], poses[step + 1])
+        from_actions = warp_maps(from_actions, actions[step], config)
+        from_poses = warp_maps(from_poses, actions[step], config, pose_change=change)
+        real = maps[starts + k].astype(np.float64) / 255.0
+        for name, predicted in (
+            ("repeat", last),
+            ("actions", from_actions.astype(np.float64) / 255.0),
+            ("poses", from_poses.astype(np.float64) / 255.0),
+        ):
+            sums[name][k - 1] += ((predicted - real) ** 2).mean(axis=(2, 3)).sum(axis=0)
+    return {**sums, "count": np.array(len(starts))}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[101, 102])
+    parser.add_argument("--steps", type=int, default=400, help="random steps per variant")
+    args = parser.parse_args()
+    start = time.perf_counter()
+    totals: dict[str, np.ndarray] = {}
+    for seed in args.seeds:
+        for name, value in errors(*record(seed, args.steps)).items():
+            totals[name] = totals.get(name, 0) + value
+    count = int(totals["count"])
+    mse = {name: totals[name] / count for name in ("repeat", "actions", "poses")}
+    print(
+        f"office variants {args.seeds}, {args.steps} uniform random steps each: {count} "
+        f"windows of {HORIZON} steps; MSE over the maps in [0, 1] (all scales and channels)\n"
+    )
+    print("| k steps ahead | repeat last frame | warp from actions | warp to true poses |")
+    print("|---|---|---|---|")
+    for k in range(HORIZON):
+        row = [f"{mse[name][k].mean():.4f}" for name in ("repeat", "actions", "poses")]
+        print(f"| {k + 1} | " + " | ".join(row) + " |")
+    print("\nwarp from actions, MSE per channel (mean over scales):\n")
+    print("| k steps ahead | " + " | ".join(CHANNEL_NAMES) + " |")
+    print("|---|" + "---|" * len(CHANNEL_NAMES))
+    scales = mse["actions"].shape[1] // CHANNELS
+    for k in range(HORIZON):
+        per = mse["actions"][k].reshape(scales, CHANNELS).mean(axis=0)
+        print(f"| {k + 1} | " + " | ".join(f"{v:.4f}" for v in per) + " |")
+    command = " ".join(shlex.quote(a) for a in ["python", *sys.argv])
+    elapsed = time.perf_counter() - start
+    print(f"\n    {command}")
+    print(
+        f"{elapsed:.1f} s; 1-minute load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs"
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,343 @@
+"""A kinematic prior for the next observation: o_t's maps moved by the robot's own motion.
+
+The maps are egocentric (:func:`lirl.world.kernels.sample_egocentric`), so most of
+o_{t+1} is o_t seen from the pose the robot drives to: one step of (v, ω) shifts and
+turns the whole image. What is new is only what the tool sweeps (coverage), what the
+lidar newly sees, and what enters each window at its edges — and at every scale but the
+coarsest that last part is already in the next coarser scale, whose window is the
+finer one's grown by the scale factor. This module predicts the moved part from the
+action alone (issue 21, "a latent imagination that knows how the robot moves"):
+
+* :func:`predicted_pose_change` — the robot's displacement over one step, in its frame
+  at t, by the world's own unicycle integration (:func:`kernels.sweep_motion`) without
+  its collision check or terrain speed factors;
+* :func:`warp_maps` — each scale resampled at that pose by the world's own kernel
+  (``sample_egocentric`` on a level built from the image, padded from the coarser
+  scale), then the disc the tool sweeps along the step painted into every scale's
+  coverage channel, so that a learned model has to predict only the rest.
+
+Batches over a leading axis are supported: maps (B, scales·3, size, size) with actions (B, 2).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from lirl.world import kernels
+from lirl.world.config import IN_MEMORY_MAP, EnvConfig
+from lirl.world.scenarios import SCENARIOS
+from lirl.world.state import cells_per_pixel_for
+
+SUPERSAMPLE = 4
+"""Sub-samples per pixel side with which the swept disc's coverage fraction is measured."""
+
+STRAIGHT_TURN = 1e-9
+"""A sub-step turning less than this (radians) is integrated as a straight line, as in
+:func:`kernels.sweep_motion`."""
+
+
+def cells_per_pixel(config: EnvConfig) -> int:
+    """Grid cells a finest-scale pixel spans a side, as the world picks it for ``config``'s map.
+
+    ``observation.cells_per_pixel`` when set; otherwise it depends on the map's size
+    (:func:`lirl.world.state.cells_per_pixel_for`), which a generated scenario fixes
+    (every variant has the family's side) and a map file gives. In-memory maps (the
+    curriculum's rooms) vary per episode: pass the world's ``pixel_cells`` instead.
+    """
+    return _cells_per_pixel(config)
+
+
+@functools.lru_cache(maxsize=16)
+def _cells_per_pixel(config: EnvConfig) -> int:
+    if config.observation.cells_per_pixel is not None:
+        return config.observation.cells_per_pixel
+    if config.map_path is not None:
+        from lirl.world.env import fixed_map  # loads (and caches) the map file
+
+        truth = fixed_map(config)
+        assert truth is not None
+        shape: tuple[int, int] = (truth.obstacles.shape[0], truth.obstacles.shape[1])
+    elif config.scenario in SCENARIOS:
+        metres = SCENARIOS[config.scenario].size if config.map_size is None else config.map_size
+        side = round(metres / config.cell_size)
+        shape = (side, side)
+    else:
+        what = "an in-memory map" if config.scenario == IN_MEMORY_MAP else config.scenario
+        raise ValueError(
+            f"the pixel size of {what} depends on the map: pass cells_per_pixel= "
+            "(the world's pixel_cells) or set observation.cells_per_pixel"
+        )
+    return cells_per_pixel_for(config, shape)
+
+
+def pixel_sides(config: EnvConfig, cells: int | None = None) -> tuple[float, ...]:
+    """Side in metres of a pixel of every scale: cell · cells_per_pixel · factorˢ."""
+    obs = config.observation
+    base = cells_per_pixel(config) if cells is None else cells
+    return tuple(config.cell_size * base * obs.scale_factor**s for s in range(obs.scales))
+
+
+def _speeds(action: ArrayLike, config: EnvConfig) -> tuple[NDArray[np.float64], ...]:
+    """(v, ω) of an action (or a batch (..., 2)), clipped to [-1, 1] as the env does."""
+    a = np.asarray(action, dtype=np.float64)
+    if a.shape[-1:] != (2,):
+        raise ValueError(f"actions must end in 2 components (v, ω), got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError("actions must be finite")
+    a = np.clip(a, -1.0, 1.0)
+    robot = config.robot
+    return a[..., 0] * robot.max_linear_speed, a[..., 1] * robot.max_angular_speed
+
+
+def predicted_pose_change(action: ArrayLike, config: EnvConfig) -> tuple[Any, Any, Any]:
+    """(dx, dy, dθ) of one step in the robot's frame at t: dx along the heading, dy to its left.
+
+    The env scales the clipped action by (v_max, ω_max) and :func:`kernels.sweep_motion`
+    integrates the unicycle over ``episode.dt`` in exact arcs of at most half a cell,
+    which compose to one arc of radius v/ω (a straight line when a sub-step turns by
+    less than :data:`STRAIGHT_TURN`). No collisions and no terrain slow-down: on open
+    uniform ground this is where the world puts the robot. Floats for one action,
+    arrays of shape (B,) for a batch (B, 2).
+    """
+    v, w = _speeds(action, config)
+    dt = config.episode.dt
+    steps = np.maximum(1.0, np.ceil(np.abs(v) * dt / (0.5 * config.cell_size)))
+    straight = np.abs(w * dt / steps) < STRAIGHT_TURN
+    turn = w * dt
+    radius = v / np.where(straight, 1.0, w)
+    dx = np.where(straight, v * dt, radius * np.sin(turn))
+    dy = np.where(straight, 0.0, radius * (1.0 - np.cos(turn)))
+    if np.ndim(v) == 0:
+        return float(dx), float(dy), float(turn)
+    return dx, dy, turn
+
+
+def _sweep(
+    action: ArrayLike, config: EnvConfig, pose_change: NDArray[np.float64] | None
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Signed path length and curvature of the tool's arc over the step, per sample.
+
+    From the action alone the arc is the whole v·dt. Given the pose the robot really
+    reached, the arc keeps the action's curvature but ends at that pose's distance
+    (a collision stops the robot on its arc: :func:`kernels.sweep_motion`).
+    """
+    v, w = _speeds(action, config)
+    v, w = np.atleast_1d(v), np.atleast_1d(w)
+    moving = v != 0.0
+    curvature = np.where(moving, w / np.where(moving, v, 1.0), 0.0)
+    length = v * config.episode.dt
+    if pose_change is not None:
+        chord = np.hypot(pose_change[:, 0], pose_change[:, 1])
+        half_turn = 0.5 * curvature * chord
+        bent = np.abs(half_turn) > 1e-12
+        arc = np.where(
+            bent,
+            2.0 * np.arcsin(np.clip(half_turn, -1.0, 1.0)) / np.where(bent, curvature, 1.0),
+            chord,
+        )
+        length = np.sign(v) * arc
+    return length, curvature
+
+
+def _distance_to_arc(
+    px: NDArray[np.float64],
+    py: NDArray[np.float64],
+    length: NDArray[np.float64],
+    curvature: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Distance from points to the arc leaving the origin along +x (signed length, curvature).
+
+    Points are (B, ...) and the arcs (B, 1, ...), broadcast. A point whose direction from
+    the arc's centre lies within the arc's angular span is |distance to centre − radius|
+    from it; any other is nearest to one of the arc's ends.
+    """
+    turn = curvature * length
+    straight = np.abs(turn) < STRAIGHT_TURN
+    # Straight: the segment from (0, 0) to (length, 0).
+    along = np.clip(px, np.minimum(length, 0.0), np.maximum(length, 0.0))
+    d_straight = np.hypot(px - along, py)
+    radius = 1.0 / np.where(straight, 1.0, curvature)  # signed: centre at (0, radius)
+    phi = np.arctan2(py - radius, px)
+    start = -np.sign(radius) * 0.5 * math.pi
+    span = np.where(turn >= 0.0, phi - start, start - phi) % (2.0 * math.pi)
+    inside = span <= np.abs(turn)
+    d_circle = np.abs(np.hypot(px, py - radius) - np.abs(radius))
+    end_x, end_y = radius * np.sin(turn), radius * (1.0 - np.cos(turn))
+    d_ends = np.minimum(np.hypot(px, py), np.hypot(px - end_x, py - end_y))
+    return np.where(straight, d_straight, np.where(inside, d_circle, d_ends))
+
+
+def _level(
+    maps: NDArray[np.uint8], scale: int, margin: int, size: int, factor: int, last: bool
+) -> NDArray[np.float64]:
+    """Count level (B, size + 2·margin, size + 2·margin, 3) of one scale, as fractions.
+
+    The scale's image sits in the middle; the border of ``margin`` pixels comes from the
+    next coarser scale upsampled by the factor (np.repeat), in which the finer window is
+    the central 1/factor (both centred on the robot, sides grown by the factor). The
+    coarsest scale has no border: past it lies only the outside of the map, which the
+    kernel reads as obstacle.
+    """
+    batch = maps.shape[0]
+    side = size + 2 * margin
+    level = np.empty((batch, side, side, kernels.CHANNELS), dtype=np.float64)
+    fine = maps[:, scale * kernels.CHANNELS : (scale + 1) * kernels.CHANNELS]
+    if not last and margin > 0:
+        offset = size * (factor - 1) // 2  # half a fine pixel short when size·(factor−1) is odd
+        lo, hi = offset - margin, offset + size + margin  # rows of the upsampled coarser image
+        coarse = maps[:, (scale + 1) * kernels.CHANNELS : (scale + 2) * kernels.CHANNELS]
+        first, stop = lo // factor, -(-hi // factor)
+        block = coarse[:, :, first:stop, first:stop].transpose(0, 2, 3, 1)
+        block = np.repeat(np.repeat(block, factor, axis=1), factor, axis=2)
+        skip = lo - first * factor
+        level[:] = block[:, skip : skip + side, skip : skip + side] * (1.0 / 255.0)
+    level[:, margin : margin + size, margin : margin + size] = fine.transpose(0, 2, 3, 1) * (
+        1.0 / 255.0
+    )
+    return level
+
+
+def _swept_distance(
+    a: NDArray[np.float64], lft: NDArray[np.float64], params: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Distance from points at ego coordinates (a, l) at t+1 to the tool's arc.
+
+    ``params`` holds (dx, dy, dθ, length, curvature) in its last axis, broadcast
+    against the points (a leading axis of 1 per point axis).
+    """
+    dx, dy, dtheta, length, curvature = (params[..., k] for k in range(5))
+    c, s = np.cos(dtheta), np.sin(dtheta)
+    px = dx + c * a - s * lft  # the same points in the robot's frame at t
+    py = dy + s * a + c * lft
+    return _distance_to_arc(px, py, length, curvature)
+
+
+def _paint_sweep(
+    out: NDArray[np.uint8],
+    scale: int,
+    side: float,
+    params: NDArray[np.float64],
+    tool_radius: float,
+    supersample: int,
+) -> None:
+    """Raise every pixel's coverage to the fraction of it the tool's disc sweeps on the arc.
+
+    ``params`` is (B, 5): (dx, dy, dθ, length, curvature). The distance to the arc is
+    1-Lipschitz, so a pixel whose centre lies more than half its diagonal inside or
+    outside the swept region is all or nothing; only the pixels the region's edge
+    crosses are measured, by ``supersample``² points or more over the part of the pixel
+    the sweep can reach (no farther apart than a quarter of the tool radius). Coverage
+    is never lowered.
+    """
+    size = out.shape[-1]
+    half = 0.5 * (size - 1)
+    # Every point of the arc lies within its length of its end, the robot at t+1.
+    extents = np.maximum(np.abs(params[:, 3]), np.hypot(params[:, 0], params[:, 1])) + tool_radius
+    extent = int(math.ceil(float(np.max(extents)) / side)) + 1
+    lo, hi = max(0, int(math.floor(half - extent))), min(size, int(math.ceil(half + extent)) + 1)
+    offsets = (np.arange(lo, hi, dtype=np.float64) - half) * side
+    # Columns run along the heading (a), rows along its left normal (l).
+    distance = _swept_distance(
+        offsets[None, None, :], offsets[None, :, None], params[:, None, None, :]
+    )
+    slack = side * math.sqrt(0.5)
+    fraction = (distance + slack <= tool_radius).astype(np.float64)
+    b, i, j = np.nonzero(np.abs(distance - tool_radius) < slack)
+    # Sample only the part of each such pixel within the sweep's reach, at most a quarter
+    # of the tool radius apart, so a tool much smaller than a coarse pixel still gets its
+    # share of it.
+    reach = extents[b]
+    a0 = np.maximum(offsets[j] - 0.5 * side, -reach)
+    a1 = np.minimum(offsets[j] + 0.5 * side, reach)
+    l0 = np.maximum(offsets[i] - 0.5 * side, -reach)
+    l1 = np.minimum(offsets[i] + 0.5 * side, reach)
+    fraction[b, i, j] = 0.0
+    keep = (a1 > a0) & (l1 > l0)
+    if keep.any():
+        b, i, j = b[keep], i[keep], j[keep]
+        a0, a1, l0, l1 = a0[keep], a1[keep], l0[keep], l1[keep]
+        width = float(max(np.max(a1 - a0), np.max(l1 - l0)))
+        n = max(supersample, math.ceil(4.0 * width / tool_radius))
+        sub = (np.arange(n) + 0.5) / n
+        a = a0[:, None] + np.tile(sub, n)[None, :] * (a1 - a0)[:, None]
+        lft = l0[:, None] + np.repeat(sub, n)[None, :] * (l1 - l0)[:, None]
+        inside = (_swept_distance(a, lft, params[b][:, None, :]) <= tool_radius).mean(axis=1)
+        fraction[b, i, j] = inside * (a1 - a0) * (l1 - l0) / (side * side)
+    painted = np.floor(fraction * 255.0 + 0.5).astype(np.uint8)
+    channel = out[:, scale * kernels.CHANNELS + kernels.COVERAGE, lo:hi, lo:hi]
+    np.maximum(channel, painted, out=channel)
+
+
+def warp_maps(
+    maps: NDArray[np.uint8],
+    action: ArrayLike,
+    config: EnvConfig,
+    *,
+    pose_change: ArrayLike | None = None,
+    cells: int | None = None,
+    paint: bool = True,
+    supersample: int = SUPERSAMPLE,
+) -> NDArray[np.uint8]:
+    """o_t's maps moved into the frame of the next pose, with the tool's sweep painted in.
+
+    ``maps`` is one observation's (scales·3, size, size) uint8 or a batch with a leading
+    axis, ``action`` the matching (2,) or (B, 2). Every scale is resampled bilinearly by
+    :func:`kernels.sample_egocentric` at the predicted next pose
+    (:func:`predicted_pose_change`; ``pose_change`` (dx, dy, dθ) per sample overrides it,
+    e.g. the true one from the env's ``info["pose"]``), from a level of the image's
+    fractions padded with the next coarser scale so that pixels moving in at the window's
+    edge come from it. Then the disc the tool sweeps along the step is painted into
+    every scale's coverage channel (``paint=False`` leaves the resampled maps only): each
+    pixel at least the fraction of it the disc covers. Obstacles and frontiers are moved
+    only; nothing here knows what the lidar will see. ``cells`` is the world's
+    ``pixel_cells`` where the config alone does not fix it (:func:`cells_per_pixel`).
+    """
+    obs = config.observation
+    size, factor, scales = obs.size, obs.scale_factor, obs.scales
+    maps = np.asarray(maps)
+    single = maps.ndim == 3
+    batch = maps[None] if single else maps
+    expected = (scales * kernels.CHANNELS, size, size)
+    if batch.ndim != 4 or batch.shape[1:] != expected:
+        raise ValueError(f"maps must be {expected} or (B, *{expected}), got {maps.shape}")
+    if batch.dtype != np.uint8:
+        raise ValueError(f"maps must be uint8 in [0, 255] like the env's, got {batch.dtype}")
+    batch = np.ascontiguousarray(batch)
+    actions = np.asarray(action, dtype=np.float64).reshape(-1, 2)
+    if actions.shape[0] != batch.shape[0]:
+        raise ValueError(f"{batch.shape[0]} maps need as many actions, got {actions.shape[0]}")
+    if pose_change is None:
+        change = np.stack(predicted_pose_change(actions, config), axis=-1)
+        given = None
+    else:
+        change = np.asarray(pose_change, dtype=np.float64).reshape(-1, 3)
+        if change.shape[0] != batch.shape[0]:
+            raise ValueError(f"{batch.shape[0]} maps need as many pose changes")
+        given = change
+    sides = pixel_sides(config, cells)
+    if batch.shape[0] == 0:
+        return batch.copy()
+    half = 0.5 * (size - 1)
+    reach = float(np.max(np.hypot(change[:, 0], change[:, 1])))
+    out = np.empty_like(batch)
+    for scale, side in enumerate(sides):
+        last = scale == scales - 1
+        # A rotated window's corners reach half·(√2 − 1) past it; bilinear taps one more.
+        needed = int(math.ceil(reach / side + half * (math.sqrt(2.0) - 1.0))) + 2
+        margin = 0 if last else min(needed, size * (factor - 1) // 2)
+        level = _level(batch, scale, margin, size, factor, last)
+        centre = (half + margin + 0.5) * side  # the robot at t, in the level's metres
+        channels = slice(scale * kernels.CHANNELS, (scale + 1) * kernels.CHANNELS)
+        for b in range(batch.shape[0]):
+            pose = np.array([centre + change[b, 0], centre + change[b, 1], change[b, 2]])
+            kernels.sample_egocentric((level[b],), pose, side, 1, 1, size, out[b, channels])
+    if paint:
+        params = np.column_stack([change, *_sweep(actions, config, given)])
+        for scale, side in enumerate(sides):
+            _paint_sweep(out, scale, side, params, config.robot.tool_radius, supersample)
+    return out[0] if single else out
