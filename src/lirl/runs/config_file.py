@@ -25,11 +25,7 @@ from typing import Any
 
 import tomli_w
 
-from lirl.runs.config import (
-    RunConfig,
-    config_to_dict,
-    with_changes,
-)
+from lirl.runs.config import RunConfig, config_to_dict, with_changes
 from lirl.world.config import EnvConfig
 from lirl.world.curriculum import CurriculumConfig, default_curriculum
 from lirl.world.env import effective_config
@@ -93,14 +89,11 @@ def recipe_path(name_or_path: str | Path) -> Path:
     )
 
 
-def read_run_config(
-    source: str | Path, base: RunConfig | None = None, *, text: str | None = None
-) -> RunConfig:
-    """The run of a TOML file (or ``text``, with paths relative to ``source``'s folder),
-    on top of ``base`` (default: :func:`new_run_config`)."""
-    path = Path(source) if text is not None else recipe_path(source)
-    if text is None:
-        text = path.read_text(encoding="utf-8")
+def read_run_config(source: str | Path, base: RunConfig | None = None) -> RunConfig:
+    """The run of a TOML file or shipped recipe, on top of ``base`` (default:
+    :func:`new_run_config`); its paths are relative to the file's folder."""
+    path = recipe_path(source)
+    text = path.read_text(encoding="utf-8")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
@@ -148,9 +141,9 @@ def apply_table(base: RunConfig, data: Mapping[str, Any], relative_to: Path) -> 
             changes[key] = value
             changes.setdefault("env_kwargs", {})  # another env: the world's settings do not apply
         elif key == "init_from":
-            changes[key] = _weights_path(_decode(value), relative_to)
+            changes[key] = _weights_path(_field_value(RunConfig, key, value), relative_to)
         elif key != "agent":
-            changes[key] = _decode(value)
+            changes[key] = _field_value(RunConfig, key, value)
     if "prior_data" in data and "critic_layer_norm" not in data.get("sac", {}):
         changes["sac.critic_layer_norm"] = True  # RLPD's LayerNorm critics come with prior data
     curriculum = changes.pop("curriculum", None)
@@ -310,25 +303,33 @@ def _owner(path: str) -> tuple[type, str]:
 
 
 def _section(name: str, kind: type, table: Any) -> dict[str, Any]:
-    if not isinstance(table, dict):
-        raise ValueError(f"{name} must be a table of {name}.* settings, got {table!r}")
-    fields = {f.name for f in dataclasses.fields(kind)}
-    for key in table:
-        if key not in fields:
-            raise ValueError(_unknown(f"{name}.{key}", [f"{name}.{f}" for f in fields]))
-    return {f"{name}.{key}": _decode(value) for key, value in table.items()}
+    """A section's table as dotted changes (its other keys keep their values)."""
+    return {f"{name}.{key}": value for key, value in _checked(name, kind, table).items()}
 
 
 def _part(name: str, kind: type, table: Any) -> Any:
-    if table == NONE:
-        return None
+    """An optional part built whole from its table, or None for ``"none"``."""
+    return None if table == NONE else kind(**_checked(name, kind, table))
+
+
+def _checked(name: str, kind: type, table: Any) -> dict[str, Any]:
+    """``table`` decoded, once every key is known to be a field of ``kind``."""
     if not isinstance(table, dict):
-        raise ValueError(f"{name} must be a table of {name}.* settings or 'none', got {table!r}")
-    fields = {f.name for f in dataclasses.fields(kind)}
+        raise ValueError(f"{name} must be a table of {name}.* settings, got {table!r}")
+    fields = [f.name for f in dataclasses.fields(kind)]
     for key in table:
         if key not in fields:
             raise ValueError(_unknown(f"{name}.{key}", [f"{name}.{f}" for f in fields]))
-    return kind(**_decode(table))
+    return {key: _field_value(kind, key, value) for key, value in table.items()}
+
+
+def _field_value(kind: type, name: str, value: Any) -> Any:
+    """A TOML value as field ``name`` of ``kind`` holds it: arrays as tuples, and ``"none"``
+    as None only where the field takes None (a string field may hold the word itself)."""
+    if value == NONE:
+        optional = type(None) in typing.get_args(typing.get_type_hints(kind)[name])
+        return None if optional else value
+    return _decode(value)
 
 
 def _unknown(path: str, known: Sequence[str]) -> str:
@@ -338,7 +339,8 @@ def _unknown(path: str, known: Sequence[str]) -> str:
 
 
 def _decode(value: Any) -> Any:
-    """TOML's values as the config's: ``"none"`` → None, arrays → tuples."""
+    """TOML's values as the config's, where no field type says otherwise (a curriculum's
+    stages): ``"none"`` → None, arrays → tuples."""
     if isinstance(value, dict):
         return {k: _decode(v) for k, v in value.items()}
     if isinstance(value, list):
