@@ -10,7 +10,7 @@ it, collisions per minute (mean over episodes and the worst map), and how the ep
 ended.  ``--per-map`` adds one row per map and file, with the map's time cap as a multiple
 of its ideal t95 bound (a cap under the t95 ÷ bound a planner achieves cuts it off before
 95 %).  ``--csv DIR --tag T`` also writes each file's episodes to ``DIR/T_<file>.csv``
-(``docs/results/corpus/``).
+(``docs/notes/results/corpus/``).
 """
 
 from __future__ import annotations

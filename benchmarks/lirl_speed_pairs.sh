@@ -23,7 +23,7 @@ fi
 bench() {  # variant, src folder, agent
   # shellcheck disable=SC2086  # EXTRA is a list of flags
   PYTHONPATH=$2 python -m lirl.cli bench train --agent "$3" --scenario office --seconds 45 \
-    --learning-starts 300 "${long[@]}" ${EXTRA:-} --json |
+    --set learning_starts=300 "${long[@]}" ${EXTRA:-} --json |
     sed "s/^{/{\"variant\": \"$1\", /" >>"$out"
 }
 

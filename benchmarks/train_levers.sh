@@ -11,14 +11,14 @@ base="--seconds 40"
 b $base
 for lever in \
     "--envs 8" \
-    "--envs 32 --update-every 16" \
-    "--envs 32 --update-every 16 --batch-size 256" \
-    "--envs 32 --update-every 8 --conv-channels 12" \
-    "--envs 32 --update-every 16 --mirror" \
-    "--envs 32 --update-every 16 --compile" \
-    "--envs 32 --update-every 32 --compile" \
-    "--envs 32 --update-every 16 --compile --conv-channels 12" \
-    "--envs 32 --update-every 4096 --learning-starts 128"; do
+    "--envs 32 --set update_every=16" \
+    "--envs 32 --set update_every=16 --set sac.batch_size=256" \
+    "--envs 32 --set update_every=8 --set encoder.conv_channels=12" \
+    "--envs 32 --set update_every=16 --set mirror=true" \
+    "--envs 32 --set update_every=16 --set compile=true" \
+    "--envs 32 --set update_every=32 --set compile=true" \
+    "--envs 32 --set update_every=16 --set compile=true --set encoder.conv_channels=12" \
+    "--envs 32 --set update_every=4096 --set learning_starts=128"; do
     # shellcheck disable=SC2086
     b --seconds 60 $lever
     b $base
