@@ -9,6 +9,10 @@ every recorded frame, the mean squared error over the maps in [0, 1] of:
   applied k times), collisions unknown to it;
 * the same warp to the true next poses (the env's ``info["pose"]``), the part of the
   error that is not the motion's;
+* LIM's open-loop ``predict`` after ``--lim-updates`` world-model steps on random steps
+  of another office variant (``--train-seed``), plain (the paper's) and with the
+  kinematic prior (``lim.prior = "kinematic"``: the warp plus a learned residual), the
+  same small sizes and the same batches; ``--lim-updates 0`` leaves them out;
 
 then the warp's error per channel, the command line and the 1-minute load average.
 
@@ -18,21 +22,31 @@ then the warp's error per channel, the command line and the 1-minute load averag
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import shlex
 import sys
 import time
 
 import numpy as np
+import torch
 
+from lirl.learners.lirl.config import LIMConfig
+from lirl.learners.lirl.lim_world_model import WorldModel
+from lirl.learners.random_steps import record_random_steps
+from lirl.learners.replay import SequenceSampler
 from lirl.world.config import EnvConfig
 from lirl.world.egocentric_warp import warp_maps
 from lirl.world.env import CoverageEnv
 from lirl.world.kernels import CHANNELS
 from lirl.world.scenarios import scenario_config
 
+CPU = torch.device("cpu")
 HORIZON = 5
 CHANNEL_NAMES = ("coverage", "obstacle", "frontier")
+# The world-model test's small sizes (tests/agents/test_world_model.py), 16 windows a batch.
+LIM = LIMConfig(latent_dim=16, hidden_dim=64, feature_dim=64, decoder_channels=8)
+PRIORS = ("none", "kinematic")
 
 
 def pose_in_frame(before: np.ndarray, after: np.ndarray) -> np.ndarray:
@@ -48,13 +62,14 @@ def record(seed: int, steps: int) -> tuple[EnvConfig, dict[str, np.ndarray]]:
     env = CoverageEnv(scenario_config("office", map_seed=seed))
     obs, info = env.reset(seed=seed)
     rng = np.random.default_rng(seed)
-    maps, actions, poses, episodes = [obs["maps"]], [], [info["pose"]], [0]
+    maps, lidar, actions, poses, episodes = [obs["maps"]], [obs["lidar"]], [], [info["pose"]], [0]
     episode = 0
     for _ in range(steps):
         action = rng.uniform(-1, 1, 2).astype(np.float32)
         obs, _, terminated, truncated, info = env.step(action)
         actions.append(action)
         maps.append(obs["maps"])
+        lidar.append(obs["lidar"])
         poses.append(info["pose"])
         episodes.append(episode)
         if terminated or truncated:  # the next frame starts a new episode
@@ -62,25 +77,53 @@ def record(seed: int, steps: int) -> tuple[EnvConfig, dict[str, np.ndarray]]:
             obs, info = env.reset()
             actions.append(np.zeros(2, np.float32))
             maps.append(obs["maps"])
+            lidar.append(obs["lidar"])
             poses.append(info["pose"])
             episodes.append(episode)
     actions.append(np.zeros(2, np.float32))
     return env.config, {
         "maps": np.stack(maps),
+        "lidar": np.stack(lidar),
         "actions": np.stack(actions),
         "poses": np.array(poses, dtype=np.float64),
         "episodes": np.array(episodes),
     }
 
 
-def errors(config: EnvConfig, run: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+def trained_models(updates: int, seed: int) -> dict[str, WorldModel]:
+    """A plain and a kinematic LIM, ``updates`` steps each on the same batches of 600
+    random steps of office variant ``seed``, from the same initial weights (torch seed 0)."""
+    env = CoverageEnv(scenario_config("office", map_seed=seed))
+    buffer = record_random_steps(env, 600, seed=seed)
+    models = {}
+    for prior in PRIORS:
+        torch.manual_seed(0)
+        config = dataclasses.replace(LIM, prior=prior)  # type: ignore[arg-type]
+        model = WorldModel(env.observation_space, 2, config, world=env.config)
+        sampler = SequenceSampler(np.random.default_rng(seed))
+        for _ in range(updates):
+            model.train_step(sampler.sample(buffer, LIM.sequence_batch, LIM.sequence_length, CPU))
+        models[prior] = model
+    return models
+
+
+def errors(
+    config: EnvConfig, run: dict[str, np.ndarray], models: dict[str, WorldModel]
+) -> dict[str, np.ndarray]:
     """Squared errors summed per horizon and channel, and the number of windows."""
     maps, actions, poses, episodes = run["maps"], run["actions"], run["poses"], run["episodes"]
     starts = np.array(
         [t for t in range(len(maps) - HORIZON) if episodes[t] == episodes[t + HORIZON]]
     )
     channels = maps.shape[1]
-    sums = {name: np.zeros((HORIZON, channels)) for name in ("repeat", "actions", "poses")}
+    names = ("repeat", "actions", "poses", *models)
+    sums = {name: np.zeros((HORIZON, channels)) for name in names}
+    window = starts[:, None] + np.arange(HORIZON)[None, :]
+    obs = {k: torch.from_numpy(run[k][starts]) for k in ("maps", "lidar")}
+    predicted = {
+        name: model.predict(obs, torch.from_numpy(actions[window]).float())
+        for name, model in models.items()
+    }
     last = maps[starts].astype(np.float64) / 255.0
     from_actions = maps[starts]
     from_poses = maps[starts]
@@ -90,12 +133,13 @@ def errors(config: EnvConfig, run: dict[str, np.ndarray]) -> dict[str, np.ndarra
         from_actions = warp_maps(from_actions, actions[step], config)
         from_poses = warp_maps(from_poses, actions[step], config, pose_change=change)
         real = maps[starts + k].astype(np.float64) / 255.0
-        for name, predicted in (
+        for name, guess in (
             ("repeat", last),
             ("actions", from_actions.astype(np.float64) / 255.0),
             ("poses", from_poses.astype(np.float64) / 255.0),
+            *((m, predicted[m][k - 1]["maps"].double().numpy()) for m in models),
         ):
-            sums[name][k - 1] += ((predicted - real) ** 2).mean(axis=(2, 3)).sum(axis=0)
+            sums[name][k - 1] += ((guess - real) ** 2).mean(axis=(2, 3)).sum(axis=0)
     return {**sums, "count": np.array(len(starts))}
 
 
@@ -103,22 +147,37 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[101, 102])
     parser.add_argument("--steps", type=int, default=400, help="random steps per variant")
+    parser.add_argument(
+        "--lim-updates", type=int, default=150, help="world-model steps of each LIM (0: none)"
+    )
+    parser.add_argument("--train-seed", type=int, default=7, help="office variant LIM learns on")
     args = parser.parse_args()
     start = time.perf_counter()
+    torch.set_num_threads(1)
+    models = trained_models(args.lim_updates, args.train_seed) if args.lim_updates else {}
+    trained = time.perf_counter() - start
     totals: dict[str, np.ndarray] = {}
     for seed in args.seeds:
-        for name, value in errors(*record(seed, args.steps)).items():
+        for name, value in errors(*record(seed, args.steps), models).items():
             totals[name] = totals.get(name, 0) + value
     count = int(totals["count"])
-    mse = {name: totals[name] / count for name in ("repeat", "actions", "poses")}
+    names = ("repeat", "actions", "poses", *models)
+    mse = {name: totals[name] / count for name in names}
     print(
         f"office variants {args.seeds}, {args.steps} uniform random steps each: {count} "
-        f"windows of {HORIZON} steps; MSE over the maps in [0, 1] (all scales and channels)\n"
+        f"windows of {HORIZON} steps; MSE over the maps in [0, 1] (all scales and channels)"
     )
-    print("| k steps ahead | repeat last frame | warp from actions | warp to true poses |")
-    print("|---|---|---|---|")
+    if models:
+        print(
+            f"LIM: {args.lim_updates} updates of 16 windows on 600 random steps of office "
+            f"variant {args.train_seed} ({trained:.0f} s for both)"
+        )
+    header = ["repeat last frame", "warp from actions", "warp to true poses"]
+    header += [f"LIM, prior {prior}" for prior in models]
+    print("\n| k steps ahead | " + " | ".join(header) + " |")
+    print("|---|" + "---|" * len(header))
     for k in range(HORIZON):
-        row = [f"{mse[name][k].mean():.4f}" for name in ("repeat", "actions", "poses")]
+        row = [f"{mse[name][k].mean():.4f}" for name in names]
         print(f"| {k + 1} | " + " | ".join(row) + " |")
     print("\nwarp from actions, MSE per channel (mean over scales):\n")
     print("| k steps ahead | " + " | ".join(CHANNEL_NAMES) + " |")

@@ -113,10 +113,40 @@ def _lirl(
     action_dim: int,
     device: str | torch.device = "cpu",
 ) -> LIRL:
-    """The ``lirl`` or ``mb-i`` agent of a run config (mb-i: SAC + LIM only, §4.2)."""
+    """The ``lirl`` or ``mb-i`` agent of a run config (mb-i: SAC + LIM only, §4.2).
+
+    ``lim.prior = "kinematic"`` warps the maps by the robot's motion in the run's coverage
+    world, read off one env of ``env_id`` (as :func:`run_world`); a run without one, or
+    with a curriculum whose maps would change the pixel size (unless
+    ``world.observation.cells_per_pixel`` fixes it), is refused in one line.
+    """
     world_model = None
     if config.lirl.lim:
-        world_model = WorldModel(observation_space, action_dim, config.lim or LIMConfig(), device)
+        lim = config.lim or LIMConfig()
+        if lim.prior == "none":
+            world_model = WorldModel(observation_space, action_dim, lim, device)
+        else:
+            refusal = (
+                "lim.prior='kinematic' warps the maps by the robot's motion in a lirl "
+                f"coverage world; {config.env_id!r} has none it can read"
+            )
+            try:
+                probe = make_env(config)
+            except ValueError as error:
+                raise ValueError(refusal) from error
+            try:
+                world = probe.unwrapped
+                if not isinstance(world, CoverageEnv):
+                    raise ValueError(refusal)
+            finally:
+                probe.close()
+            if config.curriculum is not None and world.config.observation.cells_per_pixel is None:
+                raise ValueError(
+                    "lim.prior='kinematic' with a curriculum needs "
+                    "world.observation.cells_per_pixel set: its maps would change the "
+                    "pixel size the warp moves by"
+                )
+            world_model = WorldModel(observation_space, action_dim, lim, device, world=world.config)
     return LIRL(
         observation_space,
         action_dim,

@@ -11,6 +11,7 @@ round-trips through :func:`lirl.runs.config.config_to_dict` unchanged.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 from lirl.learners.config import EncoderConfig, _positive_int, _unit
 from lirl.world.config import _positive, _require
@@ -95,6 +96,12 @@ class LIMConfig:
     imagination the same way: one rollout of ``rollout_every`` batches' worth of
     imagined transitions into a model buffer, which each batch then draws its
     γ_im share from (MBPO, Janner et al. 2019); 1 rolls afresh for every batch.
+
+    ``prior`` picks what the decoder predicts o_{t+1}'s maps from: ``"none"`` is the
+    paper's LIM (the maps from z_{t+1} alone); ``"kinematic"`` (ours, issue 21) starts
+    from o_t's maps moved by a_t (:func:`lirl.world.egocentric_warp.warp_maps`) and
+    learns only the residual (:func:`lirl.learners.lirl.lim_world_model.residual_logits`);
+    it needs the run's coverage world, which the warp reads.
     """
 
     # Paper §3.3.
@@ -123,6 +130,9 @@ class LIMConfig:
     # Batches per imagination rollout (a model buffer, as MBPO's); chosen the same way;
     # 1: a fresh rollout per batch.
     rollout_every: int = 16
+    # What o_{t+1}'s maps are predicted from (issue 21): z_{t+1} alone (the paper), or
+    # the kinematic warp of o_t by a_t plus a learned residual.
+    prior: Literal["none", "kinematic"] = "none"
 
     def __post_init__(self) -> None:
         for name in (
@@ -153,6 +163,10 @@ class LIMConfig:
         _positive("lim.min_std", self.min_std)
         _positive("lim.learning_rate", self.learning_rate)
         _positive("lim.grad_clip", self.grad_clip)
+        _require(
+            self.prior in ("none", "kinematic"),
+            f"lim.prior must be none or kinematic, got {self.prior!r}",
+        )
 
     def encoder_config(self) -> EncoderConfig:
         """The world model's own encoder (not SAC's): same architecture, smaller."""

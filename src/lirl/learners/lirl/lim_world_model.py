@@ -13,6 +13,17 @@ Parts, as §3.3 names them:
 - a reward head and a termination head on [h_{t+1}; z_{t+1}] (the paper is silent; an
   imagined transition needs both), trained on the real transitions.
 
+With ``lim.prior = "kinematic"`` (ours, issue 21 §1) the maps of o_{t+1} are predicted
+from o_t's maps moved by a_t (:func:`lirl.world.egocentric_warp.warp_maps`, which needs
+the run's :class:`~lirl.world.config.EnvConfig`, ``world=``) and the decoder gives only
+the residual logits on top (:func:`residual_logits`); its last deconvolution starts at
+zero, so an untrained model predicts the warp itself. The warp reads the previous
+observation: the real o_t in :meth:`WorldModel.losses` (teacher forcing), the previous
+prediction, quantised to uint8 as the buffer holds it, in :meth:`WorldModel.predict`
+and :meth:`WorldModel.imagine`. o_0's maps, with no predecessor, are not reconstructed
+(:meth:`WorldModel._kinematic_reconstruction` says why); the lidar is decoded as in the
+plain LIM; the latent dynamics, the heads and the uncertainty are unchanged.
+
 One :meth:`WorldModel.train_step` on a :class:`~lirl.learners.replay.SequenceBatch`
 (o_0..o_L, a/r/done_0..L−1) minimises the negative ELBO of §3.3,
 
@@ -53,11 +64,31 @@ from lirl.learners.lirl.config import LIMConfig
 from lirl.learners.networks import mlp
 from lirl.learners.observation_encoder import MapLidarEncoder, Observation, make_encoder
 from lirl.learners.replay import Batch, SequenceBatch
+from lirl.world.config import EnvConfig
+from lirl.world.egocentric_warp import cells_per_pixel, warp_maps
 
 IMAGINED = -1  # env_index and slot of an imagined transition: it lives in no replay slot
 Policy = Callable[[Observation], torch.Tensor]  # observations → actions in [−1, 1]
 # count → that many fresh starts: real observations o_0 and their z_0
 Restart = Callable[[int], tuple[dict[str, torch.Tensor], torch.Tensor]]
+PRIOR_EPSILON = 1e-3
+"""ε of :func:`residual_logits`: the warp's fractions are clipped to [ε, 1 − ε] before the
+logit. Below half a uint8 step (1/510), so a zero residual gives back every warped byte."""
+
+
+def residual_logits(moved: torch.Tensor, residual: torch.Tensor) -> torch.Tensor:
+    """Map logits of o_{t+1}: logit(clip(warp / 255, ε, 1 − ε)) + the decoder's residual.
+
+    Why a residual: the maps are egocentric, so most of o_{t+1} is o_t moved by the
+    robot's own step, which ``moved`` (the warp of o_t by a_t, uint8) already holds; the
+    decoder is left to learn what the motion does not explain — what the lidar newly
+    sees, the window's edges, a collision that stopped the robot. Adding in logit space
+    keeps the prediction a Bernoulli mean in (0, 1) whatever the residual, and a zero
+    residual is the warp itself. The clip keeps the warp's many 0s and 255s finite
+    (±6.9 logits), so a wrong prior cell costs a bounded correction.
+    """
+    prior = moved.float().mul(1.0 / 255.0).clamp_(PRIOR_EPSILON, 1.0 - PRIOR_EPSILON)
+    return torch.logit(prior) + residual
 
 
 class MapLidarDecoder(nn.Module):
@@ -129,7 +160,11 @@ class WorldModel:
         action_dim: int,
         config: LIMConfig | None = None,
         device: str | torch.device = "cpu",
+        *,
+        world: EnvConfig | None = None,
     ) -> None:
+        """``world`` is the coverage world whose motion the kinematic prior warps by;
+        needed with ``config.prior == "kinematic"``, unused otherwise."""
         if not isinstance(observation_space, gym.spaces.Dict):
             raise ValueError(
                 f"the world model needs a Dict observation space, got {observation_space}"
@@ -138,10 +173,38 @@ class WorldModel:
         self.device = torch.device(device)
         self.action_dim = action_dim
         self.nets = _Networks(observation_space, action_dim, self.config).to(self.device)
+        self.world: EnvConfig | None = None  # set: o_{t+1}'s maps are the warp's residual
+        self.cells: int | None = None  # the world's pixel_cells, which the warp moves by
+        if self.config.prior == "kinematic":
+            self._use_kinematic_prior(observation_space, world)
         self.optimizer = torch.optim.Adam(
             self.nets.parameters(), lr=self.config.learning_rate, fused=True
         )
         self.updates = 0
+
+    def _use_kinematic_prior(self, space: gym.spaces.Dict, world: EnvConfig | None) -> None:
+        """Check ``world`` against the maps and zero the decoder's last deconvolution, so
+        that an untrained model predicts the warp itself (:func:`residual_logits`)."""
+        if world is None:
+            raise ValueError(
+                "lim.prior='kinematic' warps the maps by the robot's motion: "
+                "pass the coverage world (WorldModel(..., world=env_config))"
+            )
+        obs = world.observation
+        expected = (obs.scales * 3, obs.size, obs.size)
+        maps = space.spaces["maps"].shape
+        if maps != expected:
+            raise ValueError(
+                f"lim.prior='kinematic': the world's maps are {expected}, "
+                f"the observation space's {maps}"
+            )
+        self.world, self.cells = world, cells_per_pixel(world)
+        last = self.nets.decoder.deconv[-1]
+        assert isinstance(last, nn.ConvTranspose2d)
+        with torch.no_grad():
+            last.weight.zero_()
+            if last.bias is not None:
+                last.bias.zero_()
 
     # -- distributions ---------------------------------------------------------------------
     def _gaussian(self, params: torch.Tensor) -> Normal:
@@ -167,9 +230,23 @@ class WorldModel:
         x = torch.cat([h, z], dim=-1)
         return self.nets.reward(x).squeeze(-1), self.nets.termination(x).squeeze(-1)
 
-    def decode(self, z: torch.Tensor) -> dict[str, torch.Tensor]:
-        """E[o | z] with o in [0, 1] per map cell and lidar beam."""
-        return {k: torch.sigmoid(v) for k, v in self.nets.decoder(z).items()}
+    def decode(self, z: torch.Tensor, moved: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        """E[o | z] with o in [0, 1] per map cell and lidar beam; with ``moved`` (the warp
+        of the previous maps, uint8) the maps' logits are the residual on it."""
+        logits = self.nets.decoder(z)
+        if moved is not None:
+            logits["maps"] = residual_logits(moved, logits["maps"])
+        return {k: torch.sigmoid(v) for k, v in logits.items()}
+
+    def warp(self, maps: torch.Tensor, action: torch.Tensor) -> torch.Tensor | None:
+        """The kinematic prior of the next maps: uint8 ``maps`` (N, C, H, W) moved by
+        ``action`` (N, 2), on the maps' device; None without the prior."""
+        if self.world is None:
+            return None
+        moved = warp_maps(
+            maps.cpu().numpy(), action.detach().cpu().numpy(), self.world, cells=self.cells
+        )
+        return torch.from_numpy(moved).to(maps.device)
 
     @staticmethod
     def to_observation(mean: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
@@ -204,13 +281,16 @@ class WorldModel:
             rewards.append(r)
             done_logits.append(d)
         logits = self.nets.decoder(z_flat)
-        recon = sum(
-            F.binary_cross_entropy_with_logits(
-                logits[k], flat[k].float().mul(1.0 / 255.0) if k == "maps" else flat[k].float(),
-                reduction="none",
-            ).flatten(1).sum(1)
-            for k in logits
-        )  # fmt: skip
+        if self.world is None:
+            recon = sum(
+                F.binary_cross_entropy_with_logits(
+                    logits[k], flat[k].float().mul(1.0 / 255.0) if k == "maps" else flat[k].float(),
+                    reduction="none",
+                ).flatten(1).sum(1)
+                for k in logits
+            )  # fmt: skip
+        else:  # o_1..o_L's maps: the residual on the warp of the real o_{t−1} by a_{t−1}
+            recon = self._kinematic_reconstruction(logits, flat, seq)
         assert isinstance(recon, torch.Tensor)
         kl = torch.stack(kls, dim=1).mean()
         reward_loss = 0.5 * (torch.stack(rewards, dim=1) - seq.reward).pow(2).mean()
@@ -226,6 +306,35 @@ class WorldModel:
             "wm/termination": done_loss.detach(),
         }
         return neg_elbo + reward_loss + done_loss, parts
+
+    def _kinematic_reconstruction(
+        self, logits: dict[str, torch.Tensor], flat: dict[str, torch.Tensor], seq: SequenceBatch
+    ) -> torch.Tensor:
+        """−log p(o_t | z_t) per observation (B·(L+1),) under the kinematic prior.
+
+        The maps of o_1..o_L are the residual on the warp of the real o_{t−1} by a_{t−1}
+        (teacher forcing); o_0's maps, which have no warp, are left out: fitting them
+        with the same decoder teaches it whole maps, which it then adds to every warp
+        (benchmarks/warp_prediction_error.py after 150 updates: one-step map error 0.0043
+        with them, 0.0030 without, 0.0030 for the bare warp). Nothing decodes o_0:
+        prediction and imagination start from the real one. The lidar of every o_t is
+        decoded as in the plain LIM.
+        """
+        assert isinstance(seq.obs, dict)
+        batch, length = seq.action.shape[:2]
+        maps = seq.obs["maps"]
+        moved = self.warp(maps[:, :length].flatten(0, 1), seq.action.flatten(0, 1))
+        assert moved is not None
+        decoded = logits["maps"].unflatten(0, (batch, length + 1))[:, 1:].flatten(0, 1)
+        composed = residual_logits(moved, decoded)
+        target = maps[:, 1:].flatten(0, 1).float().mul(1.0 / 255.0)
+        per_map = F.binary_cross_entropy_with_logits(composed, target, reduction="none")
+        recon = F.pad(per_map.flatten(1).sum(1).view(batch, length), (1, 0)).flatten()
+        for key in (k for k in logits if k != "maps"):
+            recon = recon + F.binary_cross_entropy_with_logits(
+                logits[key], flat[key].float(), reduction="none"
+            ).flatten(1).sum(1)
+        return recon
 
     def train_step(self, sequences: SequenceBatch) -> dict[str, float]:
         """One Adam step on real sequences from the replay; raises before a NaN step."""
@@ -251,14 +360,20 @@ class WorldModel:
         """Open-loop E[o_1..o_L] from o_0 and a_0..a_{L−1} (B, L, A), through the means.
 
         What the figures score against repeat-the-last-frame: no posterior after o_0.
+        With the kinematic prior each step's maps are the residual on the warp of the
+        previous step's (o_0's, then the predictions quantised to uint8).
         """
+        assert isinstance(obs, dict)
         z = self.posterior(obs).mean
         h = self.initial_state(z)
+        maps = obs["maps"]
         out = []
         for t in range(actions.shape[1]):
+            moved = self.warp(maps, actions[:, t])
             h, prior = self.transition(z, actions[:, t], h)
             z = prior.mean
-            out.append(self.decode(z))
+            out.append(self.decode(z, moved))
+            maps = self.to_observation(out[-1])["maps"]
         return out
 
     @torch.no_grad()
@@ -286,10 +401,11 @@ class WorldModel:
         steps: dict[str, list[Any]] = {k: [] for k in ("obs", "a", "r", "next", "done", "keep")}
         for step in range(horizon):
             action = policy(current)
+            moved = self.warp(current["maps"], action)
             h, prior = self.transition(z, action, h)
             z = prior.sample()
             reward, done_logit = self.heads(h, z)
-            nxt = self.to_observation(self.decode(z))
+            nxt = self.to_observation(self.decode(z, moved))
             done = done_logit > 0
             for key, value in zip(steps, (current, action, reward, nxt, done, alive), strict=True):
                 steps[key].append(value)
