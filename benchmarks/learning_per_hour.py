@@ -26,7 +26,7 @@ from lirl.runs.training_loop import train
 
 
 def room(directory: Path) -> dict[str, object]:
-    """The walled 4.8 m room of tests/agents/test_learning.py (rl-cpp's first map)."""
+    """The walled 4.8 m room of tests/learners/test_learning.py (rl-cpp's first map)."""
     grid = np.zeros((64, 64), dtype=np.uint8)
     grid[0, :] = grid[-1, :] = grid[:, 0] = grid[:, -1] = 1
     np.save(directory / "room.npy", grid)

@@ -44,7 +44,7 @@ from lirl.world.scenarios import scenario_config
 CPU = torch.device("cpu")
 HORIZON = 5
 CHANNEL_NAMES = ("coverage", "obstacle", "frontier")
-# The world-model test's small sizes (tests/agents/test_world_model.py), 16 windows a batch.
+# The world-model test's small sizes (tests/learners/test_world_model.py), 16 windows a batch.
 LIM = LIMConfig(latent_dim=16, hidden_dim=64, feature_dim=64, decoder_channels=8)
 PRIORS = ("none", "kinematic")
 

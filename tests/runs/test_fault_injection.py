@@ -44,7 +44,7 @@ from lirl.runs.errors import CheckpointError, RunDirError
 from lirl.runs.run_build import build_run
 from lirl.runs.run_dir import asides
 from lirl.runs.training_loop import train
-from tests.agents.test_training import tiny
+from tests.runs.test_training import tiny
 
 TOTAL = 120
 # 2 envs, 20-step episodes; a checkpoint every 20 steps, two kept; an eval (and maybe a
@@ -61,7 +61,7 @@ PRELOAD = [
     "torch._dynamo",
     "torch.utils.tensorboard",
     "lirl.runs.training_loop",
-    "tests.agents.conftest",
+    "tests.learning_fixtures",
 ]
 
 

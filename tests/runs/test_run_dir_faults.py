@@ -33,7 +33,7 @@ from lirl.runs.run_build import build_run
 from lirl.runs.run_dir import asides, saved_config
 from lirl.runs.run_state import payload
 from lirl.runs.training_loop import train
-from tests.agents.test_training import tiny
+from tests.runs.test_training import tiny
 
 # 2 envs, 20-step episodes: checkpoints at 40 and 80.
 CONFIG = tiny("sac", total_steps=80, checkpoint_every=40, eval_every=1000, log_every=20)

@@ -11,9 +11,8 @@ import pytest
 from lirl.cli import main
 from lirl.runs.run_build import build_run
 from lirl.speed.train_speed import bench_config, prefill
-
-from ..agents.test_lirl import small_lim
-from ..agents.test_training import tiny
+from tests.learners.test_lirl import small_lim
+from tests.runs.test_training import tiny
 
 REQUIRED = (
     "env_steps_per_sec",

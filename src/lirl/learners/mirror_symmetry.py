@@ -12,7 +12,7 @@ Reflecting the world across the robot's heading line turns a transition
 * action — (v, ω) → (v, −ω); the reward (new area, total variation,
   collisions) does not change.
 
-``tests/agents/test_symmetry.py`` holds this as a property of the simulator:
+``tests/learners/test_symmetry.py`` holds this as a property of the simulator:
 stepping the row-flipped map from the reflected pose with −ω gives the mirrored
 observation and the same reward. :class:`MirrorSampler` mirrors each sampled
 transition with probability ½, which costs a flip per batch and no FLOPs.

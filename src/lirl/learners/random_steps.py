@@ -1,5 +1,5 @@
 """A replay filled by uniform random actions: the recorded sequences the world model is
-checked and benchmarked on (tests/agents/test_world_model.py, benchmarks/world_model_figures.py).
+checked and benchmarked on (tests/learners/test_world_model.py, benchmarks/world_model_figures.py).
 """
 
 from __future__ import annotations

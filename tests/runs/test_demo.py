@@ -12,8 +12,7 @@ from lirl.cli import main
 from lirl.runs import pretrained
 from lirl.runs.training_loop import train
 from lirl.world.grid import read_map_file
-
-from .conftest import tiny_map_run, walled_room
+from tests.learning_fixtures import tiny_map_run, walled_room
 
 
 def test_demo_puts_a_learned_agent_beside_the_planner(

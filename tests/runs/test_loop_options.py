@@ -11,9 +11,8 @@ from lirl.learners.config import EncoderConfig, SACConfig
 from lirl.runs.config import RunConfig
 from lirl.runs.run_build import build_run
 from lirl.runs.training_loop import train
-
-from .test_learning import empty_room
-from .test_training import tiny
+from tests.learners.test_learning import empty_room
+from tests.runs.test_training import tiny
 
 
 def test_max_seconds_stops_the_loop_long_before_total_steps(tmp_path: Path) -> None:

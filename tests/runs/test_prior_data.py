@@ -17,8 +17,7 @@ from lirl.runs.config import PriorDataConfig
 from lirl.runs.prior_data import PriorMixSampler, record_planner
 from lirl.runs.training_loop import train
 from lirl.world.env import CoverageEnv
-
-from .conftest import tiny_map_run, walled_room
+from tests.learning_fixtures import tiny_map_run, walled_room
 
 CPU = torch.device("cpu")
 

@@ -22,10 +22,9 @@ from lirl.runs.config import RunConfig
 from lirl.runs.policy_controller import load_policy_controller
 from lirl.runs.run_build import build_run
 from lirl.runs.training_loop import train
-
-from .conftest import MAP_SPACE, FakeCoverageEnv
-from .test_replay import obs_at
-from .test_training import tiny
+from tests.learners.test_replay import obs_at
+from tests.learning_fixtures import MAP_SPACE, FakeCoverageEnv
+from tests.runs.test_training import tiny
 
 SMALL = SACConfig(batch_size=16, hidden=(16,))
 FAKE_ID = "lirl-test/FakeCoverage-v0"

@@ -10,8 +10,7 @@ from lirl.cli import main
 from lirl.evaluation.harness import run_episode
 from lirl.runs.agent_lookup import make_controller
 from lirl.runs.training_loop import train
-
-from .conftest import tiny_map_run, walled_room
+from tests.learning_fixtures import tiny_map_run, walled_room
 
 
 def test_a_stochastic_episode_repeats_per_seed_and_differs_from_the_mean_policy(

@@ -20,8 +20,7 @@ from lirl.runs.config import RunConfig
 from lirl.runs.policy_controller import load_policy_controller
 from lirl.runs.run_build import build_run
 from lirl.runs.training_loop import train
-
-from .conftest import FakeCoverageEnv
+from tests.learning_fixtures import FakeCoverageEnv
 
 FAKE = "lirl-test/FakeCoverage-v0"
 
@@ -85,7 +84,7 @@ def test_resume_restores_step_buffer_networks_and_rng_streams(tmp_path: Path) ->
 def test_sigkill_during_training_resumes_from_the_last_good_checkpoint(tmp_path: Path) -> None:
     script = (
         "import sys; from pathlib import Path; import torch; torch.set_num_threads(1)\n"
-        "from tests.agents.test_training import tiny; from lirl.runs.training_loop import train\n"
+        "from tests.runs.test_training import tiny; from lirl.runs.training_loop import train\n"
         "train(tiny('sac', total_steps=100000, checkpoint_every=40), Path(sys.argv[1]))\n"
     )
     root = Path(__file__).resolve().parents[2]

@@ -22,8 +22,7 @@ from lirl.learners.lirl.lim_imagination import (
 from lirl.learners.lirl.lim_world_model import IMAGINED, WorldModel
 from lirl.learners.replay import Batch
 from lirl.learners.sac import SAC
-
-from .conftest import MAP_SPACE
+from tests.learning_fixtures import MAP_SPACE
 
 SMALL = LIMConfig(latent_dim=8, hidden_dim=32, feature_dim=32, decoder_channels=4, start_pool=16)
 

@@ -19,8 +19,7 @@ from lirl.runs.dagger import run_dagger
 from lirl.runs.prior_data import label_episode
 from lirl.runs.training_loop import train
 from lirl.world.env import CoverageEnv
-
-from .conftest import SMALL_ENCODER, tiny_map_run, walled_room
+from tests.learning_fixtures import SMALL_ENCODER, tiny_map_run, walled_room
 
 LABEL = np.array([0.6, -0.4], dtype=np.float32)
 

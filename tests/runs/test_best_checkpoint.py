@@ -12,8 +12,7 @@ import lirl.runs.training_loop as training
 from lirl.runs.checkpoint import list_checkpoints, load_checkpoint
 from lirl.runs.policy_controller import load_policy_controller
 from lirl.runs.training_loop import train
-
-from .conftest import tiny_map_run, walled_room
+from tests.learning_fixtures import tiny_map_run, walled_room
 
 
 def _scripted(monkeypatch: pytest.MonkeyPatch, scores: list[float]) -> list[int]:

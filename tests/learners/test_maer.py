@@ -19,8 +19,7 @@ from lirl.learners.lirl.maer_memory import (
 from lirl.learners.lirl.maer_priorities import PrioritizedReplay, info_values
 from lirl.learners.lirl.sum_tree import find, rebuild, reference_find, set_leaves, tree_leaves
 from lirl.learners.replay import ReplayBuffer
-
-from .conftest import MAP_SPACE
+from tests.learning_fixtures import MAP_SPACE
 
 TINY = gym.spaces.Box(-1, 1, (1,), np.float32)
 

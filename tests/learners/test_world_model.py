@@ -15,8 +15,7 @@ from lirl.learners.lirl.config import LIMConfig
 from lirl.learners.lirl.lim_world_model import IMAGINED, MapLidarDecoder, WorldModel
 from lirl.learners.random_steps import record_random_steps
 from lirl.learners.replay import ReplayBuffer, SequenceBatch, SequenceSampler
-
-from .conftest import MAP_SPACE
+from tests.learning_fixtures import MAP_SPACE
 
 CPU = torch.device("cpu")
 SMALL = LIMConfig(

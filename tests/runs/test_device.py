@@ -16,8 +16,7 @@ from lirl.runs.policy_controller import load_agent
 from lirl.runs.run_build import build_run
 from lirl.runs.run_state import save
 from lirl.runs.training_loop import train
-
-from .test_training import FAKE, tiny
+from tests.runs.test_training import FAKE, tiny
 
 CUDA = torch.cuda.is_available()
 

@@ -1,4 +1,4 @@
-"""Small fixtures shared by the agent tests: tiny spaces, a fake Dict env, batches."""
+"""Fixtures and tiny configs the learner and run tests share: spaces, a fake Dict env, batches."""
 
 from __future__ import annotations
 

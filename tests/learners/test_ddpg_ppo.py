@@ -12,8 +12,7 @@ import torch
 from lirl.learners.config import DDPGConfig, PPOConfig
 from lirl.learners.ddpg import DDPG
 from lirl.learners.ppo import PPO, RolloutBatch, gae
-
-from .conftest import flat_batch
+from tests.learning_fixtures import flat_batch
 
 BOX = gym.spaces.Box(-1, 1, (3,), np.float32)
 

@@ -18,8 +18,7 @@ from lirl.runs.training_loop import train
 from lirl.world.config import EnvConfig
 from lirl.world.env import CoverageEnv
 from lirl.world.scenarios import scenario_config
-
-from .conftest import tiny_map_run, walled_room
+from tests.learning_fixtures import tiny_map_run, walled_room
 
 
 @pytest.fixture

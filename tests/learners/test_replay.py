@@ -7,8 +7,7 @@ import pytest
 import torch
 
 from lirl.learners.replay import ReplayBuffer, SequenceSampler, UniformSampler
-
-from .conftest import MAP_SPACE
+from tests.learning_fixtures import MAP_SPACE
 
 
 def obs_at(value: int, n_envs: int = 1) -> dict[str, np.ndarray]:

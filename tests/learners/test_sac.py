@@ -17,8 +17,7 @@ from lirl.learners.networks import polyak_update, squashed_gaussian_log_prob
 from lirl.learners.observation_encoder import MapLidarEncoder
 from lirl.learners.sac import SAC
 from lirl.learners.sac_targets import TargetInputs, paper_target, twin_q_target, value_target
-
-from .conftest import flat_batch
+from tests.learning_fixtures import flat_batch
 
 BOX = gym.spaces.Box(-1, 1, (3,), np.float32)
 

@@ -19,8 +19,7 @@ from lirl.runs.initial_weights import load_initial_weights
 from lirl.runs.pretrained import load_pretrained, pretrained_run_config
 from lirl.runs.run_build import build_run
 from lirl.runs.training_loop import train
-
-from .conftest import SMALL_ENCODER, tiny_map_run, walled_room
+from tests.learning_fixtures import SMALL_ENCODER, tiny_map_run, walled_room
 
 
 def _same_tensors(a: dict, b: dict) -> bool:

@@ -23,8 +23,7 @@ from lirl.runs.run_build import build_run
 from lirl.runs.run_log import EpisodeCsv
 from lirl.runs.training_loop import train
 from lirl.world.scenarios import scenario_config
-
-from .test_training import tiny
+from tests.runs.test_training import tiny
 
 
 def _scalars(tb: Path, tag: str) -> list[tuple[int, float]]:
