@@ -97,7 +97,7 @@ def test_a_path_picture_tells_the_episode_and_colours_the_path_by_time(
     from matplotlib.collections import LineCollection
     from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
-    from lirl.world.render import path_figure
+    from lirl.world.render import EpisodeFacts, path_figure
 
     env = CoverageEnv(room_config)
     env.reset(seed=0)
@@ -105,15 +105,14 @@ def test_a_path_picture_tells_the_episode_and_colours_the_path_by_time(
     for _ in range(40):
         env.step(np.array([1.0, 0.4], dtype=np.float32))
         times.append(env.world.sim_time)
-    facts = {
-        "times": times,
-        "agent": "pretrained:sac-rooms",
-        "map_name": "room.npy",
-        "coverage_pct": 12.34,
-        "minutes": times[-1] / 60.0,
-        "collisions": 3,
-    }
-    figure = path_figure(env.world, env.path, **facts)
+    facts = EpisodeFacts(
+        agent="pretrained:sac-rooms",
+        map_name="room.npy",
+        coverage_pct=12.34,
+        minutes=times[-1] / 60.0,
+        collisions=3,
+    )
+    figure = path_figure(env.world, env.path, times=times, facts=facts)
     ax = figure.axes[0]
     title = ax.get_title()
     assert "pretrained:sac-rooms on room.npy" in title
@@ -128,7 +127,7 @@ def test_a_path_picture_tells_the_episode_and_colours_the_path_by_time(
     assert not np.allclose(colours[0], colours[-1])
     (bar,) = [a for a in ax.artists if isinstance(a, AnchoredSizeBar)]
     assert bar.txt_label.get_text().endswith(" m")
-    png = save_path_png(env.world, env.path, tmp_path / "path.png", **facts)
+    png = save_path_png(env.world, env.path, tmp_path / "path.png", times=times, facts=facts)
     with Image.open(png) as image:
         assert "pretrained:sac-rooms on room.npy" in image.info["Title"]
         assert "3 collisions" in image.info["Title"]

@@ -187,7 +187,7 @@ def run_episode(
         "curve": _curve(trace.times_s, trace.coverage, curve_points),
     }
     if path_png is not None:
-        from lirl.world.render import save_path_png  # matplotlib only when drawn
+        from lirl.world.render import EpisodeFacts, save_path_png  # matplotlib only when drawn
 
         shown.note(f"{name}: drawing {path_png}")
         save_path_png(
@@ -195,11 +195,13 @@ def run_episode(
             env.path,
             path_png,
             times=times,
-            agent=name,
-            map_name=world_name(config),
-            coverage_pct=result["coverage"],
-            minutes=trace.sim_time_s / 60.0,
-            collisions=trace.collisions,
+            facts=EpisodeFacts(
+                agent=name,
+                map_name=world_name(config),
+                coverage_pct=result["coverage"],
+                minutes=trace.sim_time_s / 60.0,
+                collisions=trace.collisions,
+            ),
         )
         result["path_png"] = str(path_png)
     if video is not None:

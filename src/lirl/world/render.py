@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -84,49 +85,41 @@ def save_path_png(
     filename: str | Path,
     *,
     times: Sequence[float] | None = None,
-    agent: str | None = None,
-    map_name: str | None = None,
-    coverage_pct: float | None = None,
-    minutes: float | None = None,
-    collisions: int | None = None,
+    facts: EpisodeFacts | None = None,
 ) -> Path:
     """Write the picture of an episode's path to ``filename`` (:func:`path_figure`); its
     title is also the PNG's ``Title``."""
     filename = Path(filename)
     filename.parent.mkdir(parents=True, exist_ok=True)
-    figure = path_figure(
-        world,
-        path,
-        times=times,
-        agent=agent,
-        map_name=map_name,
-        coverage_pct=coverage_pct,
-        minutes=minutes,
-        collisions=collisions,
-    )
+    figure = path_figure(world, path, times=times, facts=facts)
     title = " ".join(figure.axes[0].get_title().split())
     figure.savefig(filename, dpi=100, metadata={"Title": title, "Software": "lirl"})
     return filename
 
 
-def path_title(
-    agent: str | None = None,
-    map_name: str | None = None,
-    coverage_pct: float | None = None,
-    minutes: float | None = None,
-    collisions: int | None = None,
-) -> str:
-    """``agent on map`` over ``coverage 93.1 % in 45.2 min, 2 collisions`` (what is known)."""
-    who = " on ".join(part for part in (agent, map_name) if part)
-    facts = []
-    if coverage_pct is not None:
-        facts.append(f"coverage {coverage_pct:.1f} %")
-    if minutes is not None:
-        facts.append(f"in {minutes:.1f} min" if facts else f"{minutes:.1f} min")
-    how = " ".join(facts)
-    if collisions is not None:
-        how += f"{', ' if how else ''}{collisions} collision{'' if collisions == 1 else 's'}"
-    return "\n".join(part for part in (who, how) if part)
+@dataclass(frozen=True)
+class EpisodeFacts:
+    """What a path picture's title tells of its episode; each part is shown when known."""
+
+    agent: str | None = None
+    map_name: str | None = None
+    coverage_pct: float | None = None
+    minutes: float | None = None
+    collisions: int | None = None
+
+    def title(self) -> str:
+        """``agent on map`` over ``coverage 93.1 % in 45.2 min, 2 collisions``."""
+        who = " on ".join(part for part in (self.agent, self.map_name) if part)
+        facts = []
+        if self.coverage_pct is not None:
+            facts.append(f"coverage {self.coverage_pct:.1f} %")
+        if self.minutes is not None:
+            facts.append(f"in {self.minutes:.1f} min" if facts else f"{self.minutes:.1f} min")
+        how = " ".join(facts)
+        if self.collisions is not None:
+            plural = "" if self.collisions == 1 else "s"
+            how += f"{', ' if how else ''}{self.collisions} collision{plural}"
+        return "\n".join(part for part in (who, how) if part)
 
 
 MAX_PATH_SEGMENTS = 50_000
@@ -151,11 +144,7 @@ def path_figure(
     path: Sequence[tuple[float, float]],
     *,
     times: Sequence[float] | None = None,
-    agent: str | None = None,
-    map_name: str | None = None,
-    coverage_pct: float | None = None,
-    minutes: float | None = None,
-    collisions: int | None = None,
+    facts: EpisodeFacts | None = None,
 ) -> Any:
     """The map (unknown obstacles grey, seen ones black, coverage green) in metres, the
     path coloured by simulated time (``times``, seconds, one per point; else by step),
@@ -237,7 +226,7 @@ def path_figure(
         fontsize=8,
         frameon=False,
     )
-    title = path_title(agent, map_name, coverage_pct, minutes, collisions)
+    title = (facts or EpisodeFacts()).title()
     if title:
         ax.set_title(title, fontsize=10)
     return figure
