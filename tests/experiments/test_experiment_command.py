@@ -78,3 +78,14 @@ def test_smoke_suite_is_killed_resumed_and_reported(tmp_path: Path) -> None:
     assert "data:image/png;base64," in (out / "report.html").read_text()
     manifest = json.loads((out / "experiment.json").read_text())
     assert len(manifest["runs"]) == 2
+
+
+def test_every_trial_is_a_run_config_lirl_train_reads_back(tmp_path: Path) -> None:
+    from lirl.runs.config_file import read_run_config, write_run_config
+
+    for trial in trials(load_experiment("all"), "small", seeds=1):
+        if trial.config is None:
+            continue
+        path = tmp_path / f"{trial.id}.toml"
+        path.write_text(write_run_config(trial.config))
+        assert read_run_config(path) == trial.config, trial.id
