@@ -40,7 +40,8 @@ def run_run(args: argparse.Namespace) -> int:
     from lirl.experiments.spec import load_experiment, load_scale
     from lirl.experiments.tune_runner import run_experiment
 
-    load_experiment(args.name), load_scale(args.scale)  # a bad name fails before Ray starts
+    load_experiment(args.name)  # a bad name or scale fails here, before Ray starts
+    load_scale(args.scale)
     if args.cpus_per_trial <= 0 or args.gpus_per_trial < 0:
         raise ValueError("--cpus-per-trial must be positive and --gpus-per-trial ≥ 0")
     out = args.out or Path("results") / f"{args.name}-{args.scale}"
