@@ -88,10 +88,12 @@ def _train(trial: Trial, run_dir: Path, report: Report, chunks: int) -> dict[str
     targets = sorted({max(first, round(total * (k + 1) / chunks)) for k in range(chunks)})
     run = None
     for target in targets:
-        if _trained_to(run_dir) >= target:
+        reached = _trained_to(run_dir)
+        if reached >= target:
             continue  # a resumed trial skips the legs it finished
         config = replace(trial.config, total_steps=target, progress=False)
-        run = train(config, run_dir, resume=(run_dir / "checkpoints").is_dir())
+        # No checkpoint yet (a kill before the first): a new start replaces what is there.
+        run = train(config, run_dir, resume=reached > 0)
         report({"phase": "train", "step": run.state.step, "train_coverage": _recent(run_dir)})
     steps = _trained_to(run_dir)
     seconds = run.state.seconds if run is not None else _saved_seconds(run_dir)
