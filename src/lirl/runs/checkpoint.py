@@ -69,7 +69,8 @@ def file_sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
-def _fsync(path: Path) -> None:
+def fsync_path(path: Path) -> None:
+    """Flush a file or directory to disk (a directory: the renames in it)."""
     fd = os.open(path, os.O_RDONLY)
     try:
         os.fsync(fd)
@@ -128,7 +129,7 @@ def _write_atomically(
         tmp.mkdir()
         files = _write_files(tmp, step, state, buffer_arrays)
         for name in [*files, MANIFEST]:  # a delayed-allocation filesystem fails here
-            _fsync(tmp / name)
+            fsync_path(tmp / name)
     except OSError as error:
         shutil.rmtree(tmp, ignore_errors=True)
         raise CheckpointError(f"could not write checkpoint {final}: {_why(error)}") from error
@@ -138,7 +139,7 @@ def _write_atomically(
             shutil.rmtree(old)
         os.replace(final, old)  # a kill before the next rename gets it back (stale partials)
     os.replace(tmp, final)
-    _fsync(final.parent)
+    fsync_path(final.parent)
     if old.exists():
         shutil.rmtree(old, ignore_errors=True)
     return final
@@ -218,7 +219,7 @@ def set_aside_corrupt(path: Path) -> Path:
     taken): kept for a look, never loaded or counted among the kept checkpoints again."""
     target = corrupt_name(path)
     os.replace(path, target)
-    _fsync(target.parent)
+    fsync_path(target.parent)
     return target
 
 

@@ -34,7 +34,13 @@ import warnings
 from pathlib import Path
 from typing import IO, Any
 
-from lirl.runs.checkpoint import is_partial, list_checkpoints, load_checkpoint, restore_newest
+from lirl.runs.checkpoint import (
+    fsync_path,
+    is_partial,
+    list_checkpoints,
+    load_checkpoint,
+    restore_newest,
+)
 from lirl.runs.config import (
     RunConfig,
     config_differences,
@@ -174,7 +180,7 @@ def set_aside(run_dir: Path) -> Path:
             os.replace(run_dir / name, moving / name)
     aside = run_dir / f".replaced-{stamp}"
     os.replace(moving, aside)
-    _fsync_dir(run_dir)
+    fsync_path(run_dir)
     return aside
 
 
@@ -198,7 +204,7 @@ def restore_aside(run_dir: Path, aside: Path) -> None:
         _remove(target)  # nothing is there: the new run's files are gone (or never were)
         os.replace(entry, target)
     aside.rmdir()
-    _fsync_dir(run_dir)
+    fsync_path(run_dir)
 
 
 def discard_aside(aside: Path) -> None:
@@ -237,14 +243,6 @@ def recover_if_free(run_dir: Path) -> None:
         recover_aside(run_dir)
     finally:
         lock.close()
-
-
-def _fsync_dir(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 def write_config(run_dir: Path, config: RunConfig) -> None:
