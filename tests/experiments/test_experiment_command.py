@@ -89,3 +89,32 @@ def test_every_trial_is_a_run_config_lirl_train_reads_back(tmp_path: Path) -> No
         path = tmp_path / f"{trial.id}.toml"
         path.write_text(write_run_config(trial.config))
         assert read_run_config(path) == trial.config, trial.id
+
+
+def test_small_scale_trains_on_a_short_horizon_and_evaluates_at_the_worlds_cap() -> None:
+    from lirl.experiments.spec import trial_world, world_config
+    from lirl.world.env import fixed_map
+    from lirl.world.state import map_facts
+
+    settings = load_scale("small")
+    trial = next(t for t in trials(load_experiment("fig4"), "small") if t.trained)
+    trained_on = trial.config.env_kwargs["config"]["episode"]["max_time"]
+    world = world_config(trial.world, settings)
+    truth_map = fixed_map(world)
+    assert truth_map is not None
+    ideal = world.ideal_time(map_facts(truth_map, world).largest_reachable_area)
+    assert trained_on == pytest.approx(settings["train_time_cap"] * ideal)
+    # enough training episodes for a learning curve, at most the budget's worth
+    episodes = trial.config.total_steps * world.episode.dt / trained_on
+    assert 20 <= episodes < trial.config.total_steps
+    evaluated_on = trial_world(trial, settings, changed=False).episode.max_time
+    assert evaluated_on == world.episode.max_time > trained_on
+    prior = next(t for t in trials(load_experiment("fig4"), "small") if "kinematic" in t.id)
+    assert prior.config is not None and prior.config.lim is not None
+    assert prior.config.lim.prior == "kinematic"
+
+
+def test_the_ablation_claim_counts_ablations_only() -> None:
+    claim = load_experiment("table3").claims[0]
+    assert set(claim["ablations"]) < set(load_experiment("table3").variants)
+    assert "lirl-kinematic" not in claim["ablations"]

@@ -451,7 +451,7 @@ def _table3(report: Report, part: Experiment) -> None:
         "|---|---|---|---|---|",
     )
     full = trials.pooled(base, world, "mean")
-    longer: list[str] = []
+    longer: dict[str, str] = {}
     for variant in part.variants:
         if variant == base:
             continue
@@ -470,7 +470,7 @@ def _table3(report: Report, part: Experiment) -> None:
             if key and key in paper:
                 cell += f" [{paper[key]:+.1f} %]"
             cells.append(cell)
-        longer.append(compare(stat(mine, "t95_min"), stat(full, "t95_min"), "higher"))
+        longer[variant] = compare(stat(mine, "t95_min"), stat(full, "t95_min"), "higher")
         report.add(f"| {variant} | " + " | ".join(cells) + " |")
     report.add("")
     report.add(
@@ -486,7 +486,8 @@ def _table3(report: Report, part: Experiment) -> None:
     report.add("")
     for claim in part.claims:
         reached = stat(full, "t95_min").n
-        if not longer or reached == 0:
+        verdicts = [longer[v] for v in claim.get("ablations", list(longer)) if v in longer]
+        if not verdicts or reached == 0:
             _verdict(
                 report,
                 claim,
@@ -498,8 +499,9 @@ def _table3(report: Report, part: Experiment) -> None:
         _verdict(
             report,
             claim,
-            _combine(longer),
-            f"{longer.count('holds')} of {len(longer)} ablations take longer with intervals apart.",
+            _combine(verdicts),
+            f"{verdicts.count('holds')} of {len(verdicts)} ablations take longer with intervals "
+            "apart.",
         )
 
 

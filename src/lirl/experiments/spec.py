@@ -26,8 +26,9 @@ from lirl.runs.config_file import (
     run_world_config,
 )
 from lirl.world.config import EnvConfig, ObstacleChange
-from lirl.world.env import effective_config
+from lirl.world.env import effective_config, fixed_map
 from lirl.world.scenarios import CANONICAL_SEEDS, SCENARIOS, scenario_config
+from lirl.world.state import map_facts
 
 SCALES = ("smoke", "small", "paper")
 EVAL_SEED = 100_000  # evaluation episodes use seeds 100000+: apart from every training seed
@@ -169,11 +170,29 @@ def world_config(world: str, settings: dict[str, Any]) -> EnvConfig:
     return effective_config(config)
 
 
+def training_world(world: str, settings: dict[str, Any]) -> EnvConfig:
+    """The world a trial trains on: :func:`world_config`, its episodes ended at the scale's
+    ``train_time_cap`` (a multiple of the map's ideal coverage time) where it sets one.
+
+    A shrunk map keeps the world's hour-long floor on its time cap, which no training
+    episode of a small budget reaches: a shorter training horizon gives a learning curve
+    (Fig. 4), while evaluation keeps the world's own cap.
+    """
+    env = world_config(world, settings)
+    factor = settings.get("train_time_cap")
+    if factor is None:
+        return env
+    truth_map = fixed_map(env)
+    assert truth_map is not None  # the canonical maps are fixed
+    ideal = env.ideal_time(map_facts(truth_map, env).largest_reachable_area)
+    return replace(env, episode=replace(env.episode, max_time=float(factor) * ideal))
+
+
 def trial_config(
     variant: dict[str, Any], world: str, seed: int, settings: dict[str, Any]
 ) -> RunConfig:
     """The run config of a trained trial: the variant on the world, the scale's settings."""
-    env = world_config(world, settings)
+    env = training_world(world, settings)
     config = with_changes(
         new_run_config(), {"env_id": COVERAGE_ENV, "env_kwargs": {"config": env.to_dict()}}
     )
@@ -216,9 +235,9 @@ def _change(change: dict[str, Any], env: EnvConfig) -> ObstacleChange:
 
 
 def trial_world(trial: Trial, settings: dict[str, Any], changed: bool) -> EnvConfig:
-    """The world a trial is evaluated on, with or without the protocol's changes."""
+    """The world a trial is evaluated on (the world's own time cap, not the training
+    horizon), with or without the protocol's changes."""
+    env = world_config(trial.world, settings)
     if trial.config is not None:
-        env = run_world_config(trial.config)
-    else:
-        env = world_config(trial.world, settings)
+        env = replace(run_world_config(trial.config), episode=env.episode)
     return replace(env, changes=trial.protocol.changes) if changed else env
