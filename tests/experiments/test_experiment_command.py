@@ -72,12 +72,25 @@ def test_smoke_suite_is_killed_resumed_and_reported(tmp_path: Path) -> None:
     text = (out / "report.md").read_text()
     for heading in ("## Table 2", "## Fig. 4", "## Fig. 5", "## Table 3"):
         assert heading in text
-    for agent in ("lirl", "sac", "ddpg", "ppo", "mb-i", "spiral-stc", "ba-star", "no-maer"):
+    agents = (
+        "lirl",
+        "sac",
+        "ddpg",
+        "ppo",
+        "mb-i",
+        "spiral-stc",
+        "ba-star",
+        "no-maer",
+        "lirl-kinematic",
+    )
+    for agent in agents:
         assert f"| {agent} |" in text
     assert text.count("**Claim:") == 6
     assert "data:image/png;base64," in (out / "report.html").read_text()
     manifest = json.loads((out / "experiment.json").read_text())
     assert len(manifest["runs"]) == 2
+    code = manifest["runs"][-1]["code"]
+    assert code.startswith("lirl ") and f"trials by code {code} ({len(expected)})" in text
 
 
 def test_every_trial_is_a_run_config_lirl_train_reads_back(tmp_path: Path) -> None:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import base64
 import json
 import math
+from collections import Counter
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -522,10 +523,13 @@ def _footer(report: Report) -> None:
     manifest = report.trials.manifest
     runs = manifest.get("runs", [])
     loads = ", ".join(f"{r['load']:.1f}" for r in runs)
+    codes = Counter(r.get("code", "not recorded") for r in report.trials.results.values())
     report.add("---", "")
     report.add(
         f"Written by `lirl experiment report` from `lirl experiment run {manifest['experiment']} "
-        f"--scale {manifest['scale']}`; code {manifest['code']}; machine {manifest['machine']}; "
+        f"--scale {manifest['scale']}`; trials by code "
+        + ", ".join(f"{code} ({n})" for code, n in codes.most_common())
+        + f"; machine {manifest['machine']}; "
         f"{len(runs)} run(s) of the command, 1-minute load at their start: {loads}."
     )
 

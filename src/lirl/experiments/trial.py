@@ -17,6 +17,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import subprocess
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
@@ -72,6 +73,7 @@ def run_trial(
         "seed": trial.seed,
         "trained": trial.trained,
         "agent": trial.config.agent if trial.config is not None else trial.planner,
+        "code": code_version(),
         "protocol": trial.protocol.to_dict(),
         "training": training,
         "evaluations": evaluations,
@@ -151,3 +153,18 @@ def _write_atomically(path: Path, data: dict[str, Any]) -> None:
     partial = path.with_suffix(".partial")
     write_json(data, partial)
     os.replace(partial, path)
+
+
+def code_version() -> str:
+    """The package version and commit that ran: a suite resumed across commits says so."""
+    from importlib.metadata import version
+
+    here = Path(__file__).parent
+    try:
+        commit = subprocess.run(
+            ["git", "-C", str(here), "rev-parse", "--short", "HEAD"],
+            capture_output=True, text=True, check=True, timeout=5,
+        ).stdout.strip()  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        commit = "unknown commit"
+    return f"lirl {version('lirl')} ({commit})"

@@ -14,14 +14,13 @@ from __future__ import annotations
 import json
 import os
 import platform
-import subprocess
 import time
 from functools import partial
 from pathlib import Path
 from typing import Any
 
 from lirl.experiments.spec import load_experiment, load_scale, trials
-from lirl.experiments.trial import finished, run_trial
+from lirl.experiments.trial import code_version, finished, run_trial
 
 PROGRESS_COLUMNS = {"phase": "phase", "step": "env steps", "train_coverage": "train cov",
                     "coverage": "eval cov"}  # fmt: skip
@@ -138,28 +137,15 @@ def _write_manifest(out: Path, name: str, scale: str, seeds: int | None, ids: li
     """What was asked and where it ran; the report's footer reads it."""
     path = out / "experiment.json"
     runs = json.loads(path.read_text()).get("runs", []) if path.is_file() else []
-    runs.append({"started": time.strftime("%Y-%m-%d %H:%M:%S"), "load": os.getloadavg()[0]})
+    runs.append({"started": time.strftime("%Y-%m-%d %H:%M:%S"), "load": os.getloadavg()[0],
+                 "code": code_version()})  # fmt: skip
     manifest = {
         "experiment": name,
         "scale": scale,
         "seeds": seeds,
         "trials": ids,
-        "code": _code_version(),
+        "code": code_version(),
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.platform()}",
         "runs": runs,
     }
     path.write_text(json.dumps(manifest, indent=2))
-
-
-def _code_version() -> str:
-    from importlib.metadata import version
-
-    here = Path(__file__).parent
-    try:
-        commit = subprocess.run(
-            ["git", "-C", str(here), "rev-parse", "--short", "HEAD"],
-            capture_output=True, text=True, check=True, timeout=5,
-        ).stdout.strip()  # fmt: skip
-    except (OSError, subprocess.SubprocessError):
-        commit = "unknown commit"
-    return f"lirl {version('lirl')} ({commit})"

@@ -305,7 +305,7 @@ def _presets() -> dict[str, Scenario]:
     return {
         "office": Scenario(generate_office, office, 50.0, 14.0),
         "warehouse": Scenario(generate_warehouse, warehouse, 100.0, 20.0),
-        "outdoor": Scenario(generate_outdoor, outdoor, 200.0, 45.0),
+        "outdoor": Scenario(generate_outdoor, outdoor, 200.0, 60.0),
     }
 
 
