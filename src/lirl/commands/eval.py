@@ -45,6 +45,15 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="a learned agent samples its actions as in training (seeded per episode) "
         "instead of taking the policy's mean",
     )
+    parser.add_argument(
+        "--escape-when-stuck",
+        type=int,
+        default=None,
+        metavar="N",
+        help="a learned agent turns half round on the spot after N collisions in a row, like "
+        "the public rl-cpp agent's 'flip when stuck' (its eval uses 5); each episode counts "
+        "its escapes. Off by default: report a policy with and without it",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(func=run)
 
@@ -67,17 +76,18 @@ def run(args: argparse.Namespace) -> int:
     maps = map_files(args.maps) if args.maps is not None else []
     env = map_env(maps[0]) if maps else world_from_flags(args, args.scenario)
     controller, loaded = None, {}
+    # Made once here: a bad agent or a flag it cannot take is refused before any episode,
+    # and a run directory resolves to one checkpoint, which every episode (and the JSON)
+    # then names.
+    first = make_controller(args.agent, args.seed, args.stochastic, args.escape_when_stuck)
     if args.agent not in PLANNERS:
-        # Loaded once here: a bad agent is refused before any episode, and a run directory
-        # resolves to one checkpoint, which every episode (and the JSON) then names.
-        first = make_controller(args.agent, args.seed, args.stochastic)
         checkpoint = getattr(first, "checkpoint", None)
         loaded = {
             "checkpoint": checkpoint,
             "checkpoint_step": getattr(first, "checkpoint_step", None),
         }
         pinned = args.agent if args.agent.startswith(PREFIX) or checkpoint is None else checkpoint
-        controller = controller_factory(pinned, args.stochastic)
+        controller = controller_factory(pinned, args.stochastic, args.escape_when_stuck)
     config = EvalConfig(
         agent=args.agent,
         env=env,
@@ -87,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
         max_steps=args.max_steps,
         plot_dir=str(args.plot) if args.plot else None,
         stochastic=args.stochastic,
-        extra=loaded,
+        extra={**loaded, "escape_when_stuck": args.escape_when_stuck},
         controller=controller,
     )
     if maps:

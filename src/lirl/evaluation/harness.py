@@ -186,6 +186,9 @@ def run_episode(
         "reachable_area_m2": world.reachable_area,
         "curve": _curve(trace.times_s, trace.coverage, curve_points),
     }
+    escapes = getattr(controller, "escapes", None)  # a learned agent with the escape rule
+    if escapes is not None:
+        result["escapes"] = escapes
     if path_png is not None:
         from lirl.world.render import EpisodeFacts, save_path_png  # matplotlib only when drawn
 

@@ -13,6 +13,7 @@ from collections.abc import Callable
 from functools import partial
 from pathlib import Path
 
+from lirl.evaluation.stuck_escape import StuckEscape
 from lirl.planners.registry import PLANNERS, Controller, make_planner
 from lirl.runs.checkpoint import BEST, list_checkpoints, step_of
 from lirl.runs.config import RunConfig
@@ -23,21 +24,28 @@ from lirl.runs.run_dir import saved_config
 
 
 def make_controller(
-    name_or_path: str, seed: int | None = None, stochastic: bool = False
+    name_or_path: str,
+    seed: int | None = None,
+    stochastic: bool = False,
+    escape_after: int | None = None,
 ) -> Controller:
     """A planner by name (``spiral-stc``, ``ba-star``, ``frontier``, ``random``), a shipped
     model (``pretrained:NAME``, see ``lirl models``) or a checkpoint; a learned one acts
-    by its policy's mean unless ``stochastic`` (then it samples, from ``seed``)."""
+    by its policy's mean unless ``stochastic`` (then it samples, from ``seed``), and with
+    ``escape_after`` turns half round on the spot after that many collisions in a row
+    (:mod:`lirl.evaluation.stuck_escape`)."""
     if name_or_path in PLANNERS:
-        if stochastic:
-            raise ValueError(f"--stochastic is for learned agents, not planner {name_or_path!r}")
+        for flag, given in (("--stochastic", stochastic), ("--escape-when-stuck", escape_after)):
+            if given:
+                raise ValueError(f"{flag} is for learned agents, not planner {name_or_path!r}")
         return make_planner(name_or_path, seed)
     if name_or_path.startswith(PREFIX):
         name = name_or_path.removeprefix(PREFIX)
-        return load_pretrained(name, deterministic=not stochastic, seed=seed)
-    controller: Controller = load_policy_controller(
-        checkpoint_path(name_or_path), not stochastic, seed
-    )
+        controller = load_pretrained(name, deterministic=not stochastic, seed=seed)
+    else:
+        controller = load_policy_controller(checkpoint_path(name_or_path), not stochastic, seed)
+    if escape_after is not None:
+        controller.escape = StuckEscape(escape_after)
     return controller
 
 
@@ -96,10 +104,12 @@ def no_best_checkpoint_yet(run_dir: Path) -> str:
     )
 
 
-def controller_factory(name_or_path: str, stochastic: bool = False) -> Callable[[int], Controller]:
+def controller_factory(
+    name_or_path: str, stochastic: bool = False, escape_after: int | None = None
+) -> Callable[[int], Controller]:
     """seed → a fresh controller of ``name_or_path`` for that episode (picklable)."""
-    return partial(_seeded, name_or_path, stochastic)
+    return partial(_seeded, name_or_path, stochastic, escape_after)
 
 
-def _seeded(name_or_path: str, stochastic: bool, seed: int) -> Controller:
-    return make_controller(name_or_path, seed=seed, stochastic=stochastic)
+def _seeded(name_or_path: str, stochastic: bool, escape_after: int | None, seed: int) -> Controller:
+    return make_controller(name_or_path, seed, stochastic, escape_after)

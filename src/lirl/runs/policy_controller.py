@@ -19,6 +19,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
+from lirl.evaluation.stuck_escape import StuckEscape
 from lirl.learners.vector_env import scale_action
 from lirl.runs.checkpoint import MANIFEST, load_checkpoint, refused_unless_it_fits, restore_from
 from lirl.runs.config import RunConfig, config_from_dict
@@ -64,11 +65,20 @@ class PolicyController:
         self.recommended_presets = dict(recommended_presets or {})
         self.checkpoint = checkpoint
         self.checkpoint_step = checkpoint_step
+        self.escape: StuckEscape | None = None  # lirl eval --escape-when-stuck N
+
+    @property
+    def escapes(self) -> int | None:
+        """Half turns the escape rule made this episode (None: no rule)."""
+        return None if self.escape is None else self.escape.escapes
 
     def reset(self, env: Any) -> None:
-        # A memoryless policy: nothing to reset but the sampling seed, only the env to check.
+        # A memoryless policy: nothing to reset but the sampling seed (and the escape
+        # rule's counters), only the env to check.
         if not self.deterministic and self.seed is not None:
             torch.manual_seed(self.seed)
+        if self.escape is not None:
+            self.escape.reset(env)
         if self.observation_space is not None and env.observation_space != self.observation_space:
             raise ValueError(
                 f"the checkpoint's observation space {self.observation_space} does not match "
@@ -94,7 +104,10 @@ class PolicyController:
         )
 
     def act(self, observation: Any, info: dict[str, Any] | None = None) -> np.ndarray:
-        del info
+        if self.escape is not None:
+            turn = self.escape.override(info)
+            if turn is not None:
+                return scale_action(turn, self.action_space)
         batched = batch_of_one(observation)
         action = self.agent.act(batched, deterministic=self.deterministic)[0]
         return scale_action(action, self.action_space)

@@ -1,0 +1,78 @@
+"""The escape rule: a half turn on the spot after N collisions in a row, for learned agents."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from lirl.cli import main
+from lirl.evaluation.harness import run_episode
+from lirl.evaluation.stuck_escape import StuckEscape
+from lirl.runs.policy_controller import PolicyController
+from lirl.world.config import EpisodeConfig
+from lirl.world.scenarios import scenario_config
+
+
+def _env(omega_max: float, dt: float) -> Any:
+    config = SimpleNamespace(
+        robot=SimpleNamespace(max_angular_speed=omega_max), episode=SimpleNamespace(dt=dt)
+    )
+    return SimpleNamespace(unwrapped=SimpleNamespace(config=config))
+
+
+def test_three_collisions_in_a_row_start_a_half_turn_and_one_free_step_resets_the_count() -> None:
+    escape = StuckEscape(after=3)
+    escape.reset(_env(omega_max=1.0, dt=0.5))  # π / 0.5 rad per step → 7 steps
+    assert escape.half_turn_steps == 7
+    hit, free = {"collided": True}, {"collided": False}
+    assert [escape.override(i) for i in (hit, hit, free, hit, hit)] == [None] * 5
+    first = escape.override(hit)
+    assert first is not None and first.tolist() == [0.0, 1.0]
+    assert all(escape.override(hit) is not None for _ in range(6))  # the rest of the turn
+    assert escape.override(hit) is None  # the policy drives again, the count starts over
+    assert escape.escapes == 1
+    with pytest.raises(ValueError, match="--escape-when-stuck must be a positive"):
+        StuckEscape(after=0)
+
+
+class _IntoTheWall:
+    """An agent whose mean action is full speed ahead, whatever it sees."""
+
+    def act(self, observation: Any, deterministic: bool = True) -> np.ndarray:
+        return np.array([[1.0, 0.0]], dtype=np.float32)
+
+
+def _episode(escape_after: int | None) -> dict[str, Any]:
+    config = scenario_config(
+        "office", map_seed=1, map_size=14.0, episode=EpisodeConfig(max_time=None)
+    )
+    controller = PolicyController(
+        _IntoTheWall(),  # type: ignore[arg-type]
+        gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32),
+    )
+    if escape_after is not None:
+        controller.escape = StuckEscape(escape_after)
+    return run_episode(controller, config, seed=3, max_steps=300)
+
+
+def test_a_policy_that_drives_into_a_wall_escapes_with_the_rule_and_not_without() -> None:
+    plain, escaping = _episode(None), _episode(5)
+    assert "escapes" not in plain
+    assert plain["collisions"] > 100  # pinned against the first wall it meets
+    # every fifth collision in a row ends in a half turn, and the robot crosses the room
+    assert escaping["escapes"] >= escaping["collisions"] // 5 - 1 >= 1
+    assert escaping["collisions"] < 0.6 * plain["collisions"]
+    assert escaping["path_length_m"] > 2 * plain["path_length_m"]
+    assert escaping["coverage"] > plain["coverage"]
+
+
+def test_the_rule_is_refused_for_a_planner(capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["eval", "--agent", "spiral-stc", "--scenario", "office", "--episodes", "1"]
+    assert main([*argv, "--escape-when-stuck", "5"]) == 2
+    assert "--escape-when-stuck is for learned agents, not planner 'spiral-stc'" in (
+        capsys.readouterr().err
+    )
