@@ -14,7 +14,10 @@ every recorded frame, the mean squared error over the maps in [0, 1] of:
   kinematic prior (``lim.prior = "kinematic"``: the warp plus a learned residual), the
   same small sizes and the same batches; ``--lim-updates 0`` leaves them out;
 
-then the warp's error per channel, the command line and the 1-minute load average.
+then the warp's error per channel; each LIM's imagined reward (its reward head along the
+same open-loop steps) against the env's reward and its area term R_area, as MSE and as
+R² = 1 − MSE / Var (0: no better than the mean reward); the command line and the
+1-minute load average.
 
     python benchmarks/warp_prediction_error.py
 """
@@ -63,11 +66,15 @@ def record(seed: int, steps: int) -> tuple[EnvConfig, dict[str, np.ndarray]]:
     obs, info = env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     maps, lidar, actions, poses, episodes = [obs["maps"]], [obs["lidar"]], [], [info["pose"]], [0]
+    rewards: list[float] = []
+    areas: list[float] = []
     episode = 0
     for _ in range(steps):
         action = rng.uniform(-1, 1, 2).astype(np.float32)
-        obs, _, terminated, truncated, info = env.step(action)
+        obs, reward, terminated, truncated, info = env.step(action)
         actions.append(action)
+        rewards.append(float(reward))
+        areas.append(info["reward_area"])
         maps.append(obs["maps"])
         lidar.append(obs["lidar"])
         poses.append(info["pose"])
@@ -76,12 +83,18 @@ def record(seed: int, steps: int) -> tuple[EnvConfig, dict[str, np.ndarray]]:
             episode += 1
             obs, info = env.reset()
             actions.append(np.zeros(2, np.float32))
+            rewards.append(0.0)  # no transition: windows never span an episode's end
+            areas.append(0.0)
             maps.append(obs["maps"])
             lidar.append(obs["lidar"])
             poses.append(info["pose"])
             episodes.append(episode)
     actions.append(np.zeros(2, np.float32))
+    rewards.append(0.0)
+    areas.append(0.0)
     return env.config, {
+        "rewards": np.array(rewards),
+        "areas": np.array(areas),
         "maps": np.stack(maps),
         "lidar": np.stack(lidar),
         "actions": np.stack(actions),
@@ -110,7 +123,9 @@ def trained_models(updates: int, seed: int) -> dict[str, WorldModel]:
 def errors(
     config: EnvConfig, run: dict[str, np.ndarray], models: dict[str, WorldModel]
 ) -> dict[str, np.ndarray]:
-    """Squared errors summed per horizon and channel, and the number of windows."""
+    """Squared errors summed per horizon and channel (maps; ``reward:M`` and ``area:M``
+    per horizon for model M's reward head, ``rewards`` the real ones), and the number
+    of windows."""
     maps, actions, poses, episodes = run["maps"], run["actions"], run["poses"], run["episodes"]
     starts = np.array(
         [t for t in range(len(maps) - HORIZON) if episodes[t] == episodes[t + HORIZON]]
@@ -133,6 +148,17 @@ def errors(
         from_actions = warp_maps(from_actions, actions[step], config)
         from_poses = warp_maps(from_poses, actions[step], config, pose_change=change)
         real = maps[starts + k].astype(np.float64) / 255.0
+        real_reward = run["rewards"][step]
+        sums.setdefault("rewards", np.zeros((HORIZON, 2)))[k - 1] += (
+            real_reward.sum(),
+            (real_reward**2).sum(),
+        )
+        for m in models:
+            guess_reward = predicted[m][k - 1]["reward"].double().numpy()
+            for key, target in (("reward", real_reward), ("area", run["areas"][step])):
+                sums.setdefault(f"{key}:{m}", np.zeros(HORIZON))[k - 1] += (
+                    (guess_reward - target) ** 2
+                ).sum()
         for name, guess in (
             ("repeat", last),
             ("actions", from_actions.astype(np.float64) / 255.0),
@@ -141,6 +167,23 @@ def errors(
         ):
             sums[name][k - 1] += ((guess - real) ** 2).mean(axis=(2, 3)).sum(axis=0)
     return {**sums, "count": np.array(len(starts))}
+
+
+def print_rewards(totals: dict[str, np.ndarray], count: int, models: dict[str, WorldModel]) -> None:
+    """The imagined reward's MSE and R² against the env's reward, per horizon and model."""
+    mean, square = totals["rewards"][:, 0] / count, totals["rewards"][:, 1] / count
+    variance = square - mean**2
+    print("\nimagined reward (reward head, open loop) against the env's reward r and R_area:\n")
+    header = [f"{m}: MSE r, R² r, MSE R_area" for m in models]
+    print("| k steps ahead | Var r | " + " | ".join(header) + " |")
+    print("|---|---|" + "---|" * len(header))
+    for k in range(HORIZON):
+        cells = []
+        for m in models:
+            mse = totals[f"reward:{m}"][k] / count
+            area = totals[f"area:{m}"][k] / count
+            cells.append(f"{mse:.4f}, {1 - mse / variance[k]:.2f}, {area:.4f}")
+        print(f"| {k + 1} | {variance[k]:.4f} | " + " | ".join(cells) + " |")
 
 
 def main() -> None:
@@ -186,6 +229,8 @@ def main() -> None:
     for k in range(HORIZON):
         per = mse["actions"][k].reshape(scales, CHANNELS).mean(axis=0)
         print(f"| {k + 1} | " + " | ".join(f"{v:.4f}" for v in per) + " |")
+    if models:
+        print_rewards(totals, count, models)
     command = " ".join(shlex.quote(a) for a in ["python", *sys.argv])
     elapsed = time.perf_counter() - start
     print(f"\n    {command}")

@@ -26,6 +26,7 @@ import math
 from typing import Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from lirl.world import kernels
@@ -144,77 +145,138 @@ def _sweep(
     return length, curvature
 
 
-def _distance_to_arc(
-    px: NDArray[np.float64],
-    py: NDArray[np.float64],
-    length: NDArray[np.float64],
-    curvature: NDArray[np.float64],
-) -> NDArray[np.float64]:
-    """Distance from points to the arc leaving the origin along +x (signed length, curvature).
+@njit(cache=True)
+def _distance_to_arc(px: float, py: float, length: float, curvature: float) -> float:
+    """Distance from a point to the arc leaving the origin along +x (signed length, curvature).
 
-    Points are (B, ...) and the arcs (B, 1, ...), broadcast. A point whose direction from
-    the arc's centre lies within the arc's angular span is |distance to centre − radius|
-    from it; any other is nearest to one of the arc's ends.
+    A point whose direction from the arc's centre lies within the arc's angular span is
+    |distance to centre − radius| from it; any other is nearest to one of the arc's ends.
     """
     turn = curvature * length
-    straight = np.abs(turn) < STRAIGHT_TURN
-    # Straight: the segment from (0, 0) to (length, 0).
-    along = np.clip(px, np.minimum(length, 0.0), np.maximum(length, 0.0))
-    d_straight = np.hypot(px - along, py)
-    radius = 1.0 / np.where(straight, 1.0, curvature)  # signed: centre at (0, radius)
-    phi = np.arctan2(py - radius, px)
-    start = -np.sign(radius) * 0.5 * math.pi
-    span = np.where(turn >= 0.0, phi - start, start - phi) % (2.0 * math.pi)
-    inside = span <= np.abs(turn)
-    d_circle = np.abs(np.hypot(px, py - radius) - np.abs(radius))
-    end_x, end_y = radius * np.sin(turn), radius * (1.0 - np.cos(turn))
-    d_ends = np.minimum(np.hypot(px, py), np.hypot(px - end_x, py - end_y))
-    return np.where(straight, d_straight, np.where(inside, d_circle, d_ends))
+    if abs(turn) < STRAIGHT_TURN:  # the segment from (0, 0) to (length, 0)
+        along = min(max(px, min(length, 0.0)), max(length, 0.0))
+        return math.hypot(px - along, py)
+    radius = 1.0 / curvature  # signed: centre at (0, radius)
+    phi = math.atan2(py - radius, px)
+    start = -math.copysign(0.5 * math.pi, radius)
+    span = (phi - start if turn >= 0.0 else start - phi) % (2.0 * math.pi)
+    if span <= abs(turn):
+        return abs(math.hypot(px, py - radius) - abs(radius))
+    end_x, end_y = radius * math.sin(turn), radius * (1.0 - math.cos(turn))
+    return min(math.hypot(px, py), math.hypot(px - end_x, py - end_y))
+
+
+@njit(cache=True)
+def _swept_distance(a: float, lft: float, sweep: np.ndarray) -> float:
+    """Distance from the point at ego coordinates (a, l) at t+1 to the tool's arc;
+    ``sweep`` is (dx, dy, cos dθ, sin dθ, length, curvature)."""
+    c, s = sweep[2], sweep[3]
+    px = sweep[0] + c * a - s * lft  # the same point in the robot's frame at t
+    py = sweep[1] + s * a + c * lft
+    return _distance_to_arc(px, py, sweep[4], sweep[5])
+
+
+@njit(cache=True)
+def _covered_fraction(
+    a: float, lft: float, side: float, sweep: np.ndarray, reach: float, tool: float, sub: int
+) -> float:
+    """The fraction of the pixel centred at (a, l) that the tool's disc sweeps.
+
+    The distance to the arc is 1-Lipschitz, so a pixel whose centre lies more than half
+    its diagonal inside or outside the swept region is all or nothing; a pixel the
+    region's edge crosses is measured by ``sub``² points or more over the part of it the
+    sweep can reach (no farther apart than a quarter of the tool radius), so a tool much
+    smaller than a coarse pixel still gets its share of it.
+    """
+    distance = _swept_distance(a, lft, sweep)
+    slack = side * math.sqrt(0.5)
+    if distance + slack <= tool:
+        return 1.0
+    if abs(distance - tool) >= slack:
+        return 0.0
+    a0, a1 = max(a - 0.5 * side, -reach), min(a + 0.5 * side, reach)
+    l0, l1 = max(lft - 0.5 * side, -reach), min(lft + 0.5 * side, reach)
+    if a1 <= a0 or l1 <= l0:
+        return 0.0
+    n = max(sub, math.ceil(4.0 * max(a1 - a0, l1 - l0) / tool))
+    inside = 0
+    for u in range(n):
+        point_l = l0 + (u + 0.5) / n * (l1 - l0)
+        for v in range(n):
+            if _swept_distance(a0 + (v + 0.5) / n * (a1 - a0), point_l, sweep) <= tool:
+                inside += 1
+    return inside / (n * n) * (a1 - a0) * (l1 - l0) / (side * side)
+
+
+@njit(cache=True)
+def _paint_kernel(
+    coverage: np.ndarray,
+    lo: int,
+    hi: int,
+    side: float,
+    sweeps: np.ndarray,
+    reaches: np.ndarray,
+    tool: float,
+    sub: int,
+) -> None:
+    """Raise ``coverage`` (B, size, size) to each pixel's swept fraction, rows ``lo:hi`` and
+    columns ``lo:hi`` (columns run along the heading (a), rows along its left normal (l))."""
+    half = 0.5 * (coverage.shape[-1] - 1)
+    for b in range(coverage.shape[0]):
+        for i in range(lo, hi):
+            lft = (i - half) * side
+            for j in range(lo, hi):
+                fraction = _covered_fraction(
+                    (j - half) * side, lft, side, sweeps[b], reaches[b], tool, sub
+                )
+                painted = math.floor(fraction * 255.0 + 0.5)
+                if painted > coverage[b, i, j]:
+                    coverage[b, i, j] = painted
 
 
 def _level(
-    maps: NDArray[np.uint8], scale: int, margin: int, size: int, factor: int, last: bool
-) -> NDArray[np.float64]:
+    maps: NDArray[np.uint8], scale: int, margin: int, size: int, factor: int
+) -> NDArray[np.float32]:
     """Count level (B, size + 2·margin, size + 2·margin, 3) of one scale, as fractions.
 
     The scale's image sits in the middle; the border of ``margin`` pixels comes from the
-    next coarser scale upsampled by the factor (np.repeat), in which the finer window is
-    the central 1/factor (both centred on the robot, sides grown by the factor). The
-    coarsest scale has no border: past it lies only the outside of the map, which the
-    kernel reads as obstacle.
+    next coarser scale upsampled by the factor (each coarse pixel repeated), in which the
+    finer window is the central 1/factor (both centred on the robot, sides grown by the
+    factor). The coarsest scale has no border: past it lies only the outside of the map,
+    which the kernel reads as obstacle.
     """
-    batch = maps.shape[0]
     side = size + 2 * margin
-    level = np.empty((batch, side, side, kernels.CHANNELS), dtype=np.float64)
-    fine = maps[:, scale * kernels.CHANNELS : (scale + 1) * kernels.CHANNELS]
-    if not last and margin > 0:
-        offset = size * (factor - 1) // 2  # half a fine pixel short when size·(factor−1) is odd
-        lo, hi = offset - margin, offset + size + margin  # rows of the upsampled coarser image
-        coarse = maps[:, (scale + 1) * kernels.CHANNELS : (scale + 2) * kernels.CHANNELS]
-        first, stop = lo // factor, -(-hi // factor)
-        block = coarse[:, :, first:stop, first:stop].transpose(0, 2, 3, 1)
-        block = np.repeat(np.repeat(block, factor, axis=1), factor, axis=2)
-        skip = lo - first * factor
-        level[:] = block[:, skip : skip + side, skip : skip + side] * (1.0 / 255.0)
-    level[:, margin : margin + size, margin : margin + size] = fine.transpose(0, 2, 3, 1) * (
-        1.0 / 255.0
-    )
+    level = np.empty((maps.shape[0], side, side, kernels.CHANNELS), dtype=np.float32)
+    # Row (and column) k of the border is row (offset − margin + k) // factor of the
+    # coarser image upsampled by the factor (half a fine pixel short when size·(factor−1)
+    # is odd); the coarsest scale has no border (margin 0).
+    offset = size * (factor - 1) // 2
+    rows = (np.arange(side) + offset - margin) // factor
+    _fill_level(maps, scale * kernels.CHANNELS, margin, rows, level)
     return level
 
 
-def _swept_distance(
-    a: NDArray[np.float64], lft: NDArray[np.float64], params: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """Distance from points at ego coordinates (a, l) at t+1 to the tool's arc.
-
-    ``params`` holds (dx, dy, dθ, length, curvature) in its last axis, broadcast
-    against the points (a leading axis of 1 per point axis).
-    """
-    dx, dy, dtheta, length, curvature = (params[..., k] for k in range(5))
-    c, s = np.cos(dtheta), np.sin(dtheta)
-    px = dx + c * a - s * lft  # the same points in the robot's frame at t
-    py = dy + s * a + c * lft
-    return _distance_to_arc(px, py, length, curvature)
+@njit(cache=True)
+def _fill_level(
+    maps: np.ndarray, first: int, margin: int, rows: np.ndarray, level: np.ndarray
+) -> None:
+    """``level`` (B, side, side, 3): the channels from ``first`` on in the middle, the next
+    scale's at ``rows`` of it around them, as fractions of 255."""
+    channels = level.shape[3]
+    size = maps.shape[2]
+    scale = np.float32(1.0 / 255.0)
+    for b in range(level.shape[0]):
+        for i in range(level.shape[1]):
+            for j in range(level.shape[2]):
+                fi, fj = i - margin, j - margin
+                inside = 0 <= fi < size and 0 <= fj < size
+                for ch in range(channels):
+                    if inside:
+                        level[b, i, j, ch] = maps[b, first + ch, fi, fj] * scale
+                    else:
+                        level[b, i, j, ch] = (
+                            maps[b, first + channels + ch, rows[i], rows[j]] * scale
+                        )
 
 
 def _paint_sweep(
@@ -225,52 +287,23 @@ def _paint_sweep(
     tool_radius: float,
     supersample: int,
 ) -> None:
-    """Raise every pixel's coverage to the fraction of it the tool's disc sweeps on the arc.
+    """Raise every pixel's coverage at ``scale`` to the fraction of it the tool's disc
+    sweeps on the arc (:func:`_covered_fraction`); coverage is never lowered.
 
-    ``params`` is (B, 5): (dx, dy, dθ, length, curvature). The distance to the arc is
-    1-Lipschitz, so a pixel whose centre lies more than half its diagonal inside or
-    outside the swept region is all or nothing; only the pixels the region's edge
-    crosses are measured, by ``supersample``² points or more over the part of the pixel
-    the sweep can reach (no farther apart than a quarter of the tool radius). Coverage
-    is never lowered.
+    ``params`` is (B, 5): (dx, dy, dθ, length, curvature). Only the window around the
+    robot that any sample's sweep can reach is visited.
     """
+    sweeps = np.column_stack(
+        [params[:, :2], np.cos(params[:, 2]), np.sin(params[:, 2]), params[:, 3:]]
+    )
     size = out.shape[-1]
     half = 0.5 * (size - 1)
     # Every point of the arc lies within its length of its end, the robot at t+1.
     extents = np.maximum(np.abs(params[:, 3]), np.hypot(params[:, 0], params[:, 1])) + tool_radius
     extent = int(math.ceil(float(np.max(extents)) / side)) + 1
     lo, hi = max(0, int(math.floor(half - extent))), min(size, int(math.ceil(half + extent)) + 1)
-    offsets = (np.arange(lo, hi, dtype=np.float64) - half) * side
-    # Columns run along the heading (a), rows along its left normal (l).
-    distance = _swept_distance(
-        offsets[None, None, :], offsets[None, :, None], params[:, None, None, :]
-    )
-    slack = side * math.sqrt(0.5)
-    fraction = (distance + slack <= tool_radius).astype(np.float64)
-    b, i, j = np.nonzero(np.abs(distance - tool_radius) < slack)
-    # Sample only the part of each such pixel within the sweep's reach, at most a quarter
-    # of the tool radius apart, so a tool much smaller than a coarse pixel still gets its
-    # share of it.
-    reach = extents[b]
-    a0 = np.maximum(offsets[j] - 0.5 * side, -reach)
-    a1 = np.minimum(offsets[j] + 0.5 * side, reach)
-    l0 = np.maximum(offsets[i] - 0.5 * side, -reach)
-    l1 = np.minimum(offsets[i] + 0.5 * side, reach)
-    fraction[b, i, j] = 0.0
-    keep = (a1 > a0) & (l1 > l0)
-    if keep.any():
-        b, i, j = b[keep], i[keep], j[keep]
-        a0, a1, l0, l1 = a0[keep], a1[keep], l0[keep], l1[keep]
-        width = float(max(np.max(a1 - a0), np.max(l1 - l0)))
-        n = max(supersample, math.ceil(4.0 * width / tool_radius))
-        sub = (np.arange(n) + 0.5) / n
-        a = a0[:, None] + np.tile(sub, n)[None, :] * (a1 - a0)[:, None]
-        lft = l0[:, None] + np.repeat(sub, n)[None, :] * (l1 - l0)[:, None]
-        inside = (_swept_distance(a, lft, params[b][:, None, :]) <= tool_radius).mean(axis=1)
-        fraction[b, i, j] = inside * (a1 - a0) * (l1 - l0) / (side * side)
-    painted = np.floor(fraction * 255.0 + 0.5).astype(np.uint8)
-    channel = out[:, scale * kernels.CHANNELS + kernels.COVERAGE, lo:hi, lo:hi]
-    np.maximum(channel, painted, out=channel)
+    coverage = out[:, scale * kernels.CHANNELS + kernels.COVERAGE]
+    _paint_kernel(coverage, lo, hi, side, sweeps, extents, tool_radius, supersample)
 
 
 def warp_maps(
@@ -330,7 +363,7 @@ def warp_maps(
         # A rotated window's corners reach half·(√2 − 1) past it; bilinear taps one more.
         needed = int(math.ceil(reach / side + half * (math.sqrt(2.0) - 1.0))) + 2
         margin = 0 if last else min(needed, size * (factor - 1) // 2)
-        level = _level(batch, scale, margin, size, factor, last)
+        level = _level(batch, scale, margin, size, factor)
         centre = (half + margin + 0.5) * side  # the robot at t, in the level's metres
         channels = slice(scale * kernels.CHANNELS, (scale + 1) * kernels.CHANNELS)
         for b in range(batch.shape[0]):

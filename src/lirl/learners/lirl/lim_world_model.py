@@ -357,7 +357,8 @@ class WorldModel:
 
     @torch.no_grad()
     def predict(self, obs: Observation, actions: torch.Tensor) -> list[dict[str, torch.Tensor]]:
-        """Open-loop E[o_1..o_L] from o_0 and a_0..a_{L−1} (B, L, A), through the means.
+        """Open-loop E[o_1..o_L] from o_0 and a_0..a_{L−1} (B, L, A), through the means,
+        each step's dict with the reward head's r_t under ``"reward"`` (B,).
 
         What the figures score against repeat-the-last-frame: no posterior after o_0.
         With the kinematic prior each step's maps are the residual on the warp of the
@@ -372,8 +373,9 @@ class WorldModel:
             moved = self.warp(maps, actions[:, t])
             h, prior = self.transition(z, actions[:, t], h)
             z = prior.mean
-            out.append(self.decode(z, moved))
-            maps = self.to_observation(out[-1])["maps"]
+            decoded = self.decode(z, moved)
+            maps = self.to_observation(decoded)["maps"]
+            out.append({**decoded, "reward": self.heads(h, z)[0]})
         return out
 
     @torch.no_grad()
