@@ -17,9 +17,12 @@ every recorded frame, the mean squared error over the maps in [0, 1] of:
 then the warp's error per channel; each LIM's imagined reward (its reward head along the
 same open-loop steps) against the env's reward and its area term R_area, as MSE and as
 R² = 1 − MSE / Var (0: no better than the mean reward); the command line and the
-1-minute load average.
+1-minute load average. ``--figure PATH`` also draws one held-out window: the real maps
+t+1..t+5 (finest scale) above each prediction of them.
 
     python benchmarks/warp_prediction_error.py
+    python benchmarks/warp_prediction_error.py --lim-updates 1000 \
+        --figure docs/figures/kinematic_prior_prediction.png
 """
 
 from __future__ import annotations
@@ -132,7 +135,7 @@ def errors(
     )
     channels = maps.shape[1]
     names = ("repeat", "actions", "poses", *models)
-    sums = {name: np.zeros((HORIZON, channels)) for name in names}
+    sums: dict[str, np.ndarray] = {name: np.zeros((HORIZON, channels)) for name in names}
     window = starts[:, None] + np.arange(HORIZON)[None, :]
     obs = {k: torch.from_numpy(run[k][starts]) for k in ("maps", "lidar")}
     predicted = {
@@ -169,6 +172,52 @@ def errors(
     return {**sums, "count": np.array(len(starts))}
 
 
+def picture(
+    config: EnvConfig, run: dict[str, np.ndarray], models: dict[str, WorldModel], path: str
+) -> None:
+    """One held-out window, finest scale as RGB (coverage, obstacle, frontier): the real
+    maps t+1..t+5 and each prediction of them from o_t and the actions."""
+    import matplotlib.pyplot as plt
+
+    from lirl.evaluation.report import save_figure
+
+    maps, actions, episodes = run["maps"], run["actions"], run["episodes"]
+    start = next(
+        t
+        for t in range(len(maps) // 2, len(maps) - HORIZON)
+        if episodes[t] == episodes[t + HORIZON] and np.abs(actions[t : t + HORIZON, 0]).min() > 0.3
+    )  # mid-episode, driving
+    window = torch.from_numpy(actions[start : start + HORIZON][None]).float()
+    obs = {k: torch.from_numpy(run[k][start : start + 1]) for k in ("maps", "lidar")}
+    rows: dict[str, list[np.ndarray]] = {"real": [], "warp from actions": []}
+    moved = maps[start]
+    for k in range(1, HORIZON + 1):
+        rows["real"].append(maps[start + k].astype(np.float64) / 255.0)
+        moved = warp_maps(moved, actions[start + k - 1], config)
+        rows["warp from actions"].append(moved.astype(np.float64) / 255.0)
+    for name, model in models.items():
+        rows[f"LIM, prior {name}"] = [
+            p["maps"][0].double().numpy() for p in model.predict(obs, window)
+        ]
+    fig, axes = plt.subplots(len(rows), HORIZON, figsize=(1.6 * HORIZON, 1.7 * len(rows)))
+    for r, (label, frames) in enumerate(rows.items()):
+        for k, frame in enumerate(frames):
+            ax = axes[r, k]
+            ax.imshow(frame[:3].transpose(1, 2, 0).clip(0, 1), interpolation="nearest")
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if k == 0:
+                ax.set_ylabel(label, fontsize=7)
+            if r == 0:
+                ax.set_title(f"t+{k + 1}", fontsize=8)
+    fig.suptitle(
+        "open loop from o_t with the real actions, finest scale (R coverage, G obstacle, "
+        "B frontier)",
+        fontsize=8,
+    )
+    print(f"saved {save_figure(fig, path)}")
+
+
 def print_rewards(totals: dict[str, np.ndarray], count: int, models: dict[str, WorldModel]) -> None:
     """The imagined reward's MSE and R² against the env's reward, per horizon and model."""
     mean, square = totals["rewards"][:, 0] / count, totals["rewards"][:, 1] / count
@@ -194,6 +243,7 @@ def main() -> None:
         "--lim-updates", type=int, default=150, help="world-model steps of each LIM (0: none)"
     )
     parser.add_argument("--train-seed", type=int, default=7, help="office variant LIM learns on")
+    parser.add_argument("--figure", default=None, help="draw one held-out window here (PNG)")
     args = parser.parse_args()
     start = time.perf_counter()
     torch.set_num_threads(1)
@@ -201,8 +251,11 @@ def main() -> None:
     trained = time.perf_counter() - start
     totals: dict[str, np.ndarray] = {}
     for seed in args.seeds:
-        for name, value in errors(*record(seed, args.steps), models).items():
+        config, run = record(seed, args.steps)
+        for name, value in errors(config, run, models).items():
             totals[name] = totals.get(name, 0) + value
+        if args.figure and seed == args.seeds[0]:
+            picture(config, run, models, args.figure)
     count = int(totals["count"])
     names = ("repeat", "actions", "poses", *models)
     mse = {name: totals[name] / count for name in names}
