@@ -54,6 +54,15 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "the public rl-cpp agent's 'flip when stuck' (its eval uses 5); each episode counts "
         "its escapes. Off by default: report a policy with and without it",
     )
+    parser.add_argument(
+        "--sample-when-stalled",
+        type=int,
+        default=None,
+        metavar="N",
+        help="a learned agent acting by its mean samples its actions after N steps without "
+        "new coverage, until it covers new ground (each episode counts the sampled steps). "
+        "Off by default: report a policy with and without it",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(func=run)
 
@@ -79,7 +88,8 @@ def run(args: argparse.Namespace) -> int:
     # Made once here: a bad agent or a flag it cannot take is refused before any episode,
     # and a run directory resolves to one checkpoint, which every episode (and the JSON)
     # then names.
-    first = make_controller(args.agent, args.seed, args.stochastic, args.escape_when_stuck)
+    rules = (args.escape_when_stuck, args.sample_when_stalled)
+    first = make_controller(args.agent, args.seed, args.stochastic, *rules)
     if args.agent not in PLANNERS:
         checkpoint = getattr(first, "checkpoint", None)
         loaded = {
@@ -87,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
             "checkpoint_step": getattr(first, "checkpoint_step", None),
         }
         pinned = args.agent if args.agent.startswith(PREFIX) or checkpoint is None else checkpoint
-        controller = controller_factory(pinned, args.stochastic, args.escape_when_stuck)
+        controller = controller_factory(pinned, args.stochastic, *rules)
     config = EvalConfig(
         agent=args.agent,
         env=env,
@@ -97,7 +107,11 @@ def run(args: argparse.Namespace) -> int:
         max_steps=args.max_steps,
         plot_dir=str(args.plot) if args.plot else None,
         stochastic=args.stochastic,
-        extra={**loaded, "escape_when_stuck": args.escape_when_stuck},
+        extra={
+            **loaded,
+            "escape_when_stuck": args.escape_when_stuck,
+            "sample_when_stalled": args.sample_when_stalled,
+        },
         controller=controller,
     )
     if maps:

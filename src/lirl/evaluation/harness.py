@@ -186,9 +186,9 @@ def run_episode(
         "reachable_area_m2": world.reachable_area,
         "curve": _curve(trace.times_s, trace.coverage, curve_points),
     }
-    escapes = getattr(controller, "escapes", None)  # a learned agent with the escape rule
-    if escapes is not None:
-        result["escapes"] = escapes
+    rule_counts = getattr(controller, "rule_counts", None)  # a learned agent's escape rules
+    if rule_counts is not None:
+        result.update(rule_counts())
     if path_png is not None:
         from lirl.world.render import EpisodeFacts, save_path_png  # matplotlib only when drawn
 

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from functools import partial
 from pathlib import Path
 
-from lirl.evaluation.stuck_escape import StuckEscape
+from lirl.evaluation.escape_rules import StallEscape, StuckEscape
 from lirl.planners.registry import PLANNERS, Controller, make_planner
 from lirl.runs.checkpoint import BEST, list_checkpoints, step_of
 from lirl.runs.config import RunConfig
@@ -28,14 +28,20 @@ def make_controller(
     seed: int | None = None,
     stochastic: bool = False,
     escape_after: int | None = None,
+    sample_after: int | None = None,
 ) -> Controller:
     """A planner by name (``spiral-stc``, ``ba-star``, ``frontier``, ``random``), a shipped
     model (``pretrained:NAME``, see ``lirl models``) or a checkpoint; a learned one acts
-    by its policy's mean unless ``stochastic`` (then it samples, from ``seed``), and with
-    ``escape_after`` turns half round on the spot after that many collisions in a row
-    (:mod:`lirl.evaluation.stuck_escape`)."""
+    by its policy's mean unless ``stochastic`` (then it samples, from ``seed``), with
+    ``escape_after`` turns half round on the spot after that many collisions in a row and
+    with ``sample_after`` samples after that many steps without new coverage
+    (:mod:`lirl.evaluation.escape_rules`)."""
     if name_or_path in PLANNERS:
-        for flag, given in (("--stochastic", stochastic), ("--escape-when-stuck", escape_after)):
+        for flag, given in (
+            ("--stochastic", stochastic),
+            ("--escape-when-stuck", escape_after),
+            ("--sample-when-stalled", sample_after),
+        ):
             if given:
                 raise ValueError(f"{flag} is for learned agents, not planner {name_or_path!r}")
         return make_planner(name_or_path, seed)
@@ -46,6 +52,8 @@ def make_controller(
         controller = load_policy_controller(checkpoint_path(name_or_path), not stochastic, seed)
     if escape_after is not None:
         controller.escape = StuckEscape(escape_after)
+    if sample_after is not None:
+        controller.stall = StallEscape(sample_after)
     return controller
 
 
@@ -105,11 +113,20 @@ def no_best_checkpoint_yet(run_dir: Path) -> str:
 
 
 def controller_factory(
-    name_or_path: str, stochastic: bool = False, escape_after: int | None = None
+    name_or_path: str,
+    stochastic: bool = False,
+    escape_after: int | None = None,
+    sample_after: int | None = None,
 ) -> Callable[[int], Controller]:
     """seed → a fresh controller of ``name_or_path`` for that episode (picklable)."""
-    return partial(_seeded, name_or_path, stochastic, escape_after)
+    return partial(_seeded, name_or_path, stochastic, escape_after, sample_after)
 
 
-def _seeded(name_or_path: str, stochastic: bool, escape_after: int | None, seed: int) -> Controller:
-    return make_controller(name_or_path, seed, stochastic, escape_after)
+def _seeded(
+    name_or_path: str,
+    stochastic: bool,
+    escape_after: int | None,
+    sample_after: int | None,
+    seed: int,
+) -> Controller:
+    return make_controller(name_or_path, seed, stochastic, escape_after, sample_after)

@@ -19,7 +19,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from lirl.evaluation.stuck_escape import StuckEscape
+from lirl.evaluation.escape_rules import StallEscape, StuckEscape
 from lirl.learners.vector_env import scale_action
 from lirl.runs.checkpoint import MANIFEST, load_checkpoint, refused_unless_it_fits, restore_from
 from lirl.runs.config import RunConfig, config_from_dict
@@ -66,19 +66,27 @@ class PolicyController:
         self.checkpoint = checkpoint
         self.checkpoint_step = checkpoint_step
         self.escape: StuckEscape | None = None  # lirl eval --escape-when-stuck N
+        self.stall: StallEscape | None = None  # lirl eval --sample-when-stalled N
 
-    @property
-    def escapes(self) -> int | None:
-        """Half turns the escape rule made this episode (None: no rule)."""
-        return None if self.escape is None else self.escape.escapes
+    def rule_counts(self) -> dict[str, int]:
+        """What the escape rules did this episode: half turns and sampled steps."""
+        counts = {}
+        if self.escape is not None:
+            counts["escapes"] = self.escape.escapes
+        if self.stall is not None:
+            counts["stall_sampled_steps"] = self.stall.sampled_steps
+        return counts
 
     def reset(self, env: Any) -> None:
         # A memoryless policy: nothing to reset but the sampling seed (and the escape
-        # rule's counters), only the env to check.
-        if not self.deterministic and self.seed is not None:
+        # rules' counters), only the env to check.
+        samples = not self.deterministic or self.stall is not None
+        if samples and self.seed is not None:
             torch.manual_seed(self.seed)
         if self.escape is not None:
             self.escape.reset(env)
+        if self.stall is not None:
+            self.stall.reset()
         if self.observation_space is not None and env.observation_space != self.observation_space:
             raise ValueError(
                 f"the checkpoint's observation space {self.observation_space} does not match "
@@ -108,8 +116,9 @@ class PolicyController:
             turn = self.escape.override(info)
             if turn is not None:
                 return scale_action(turn, self.action_space)
+        deterministic = self.deterministic and not (self.stall and self.stall.sample_now(info))
         batched = batch_of_one(observation)
-        action = self.agent.act(batched, deterministic=self.deterministic)[0]
+        action = self.agent.act(batched, deterministic=deterministic)[0]
         return scale_action(action, self.action_space)
 
 

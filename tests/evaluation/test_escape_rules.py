@@ -1,4 +1,5 @@
-"""The escape rule: a half turn on the spot after N collisions in a row, for learned agents."""
+"""The escape rules of learned agents: a half turn on the spot after N collisions in a row,
+sampled actions after N steps without new coverage."""
 
 from __future__ import annotations
 
@@ -10,8 +11,8 @@ import numpy as np
 import pytest
 
 from lirl.cli import main
+from lirl.evaluation.escape_rules import StallEscape, StuckEscape
 from lirl.evaluation.harness import run_episode
-from lirl.evaluation.stuck_escape import StuckEscape
 from lirl.runs.policy_controller import PolicyController
 from lirl.world.config import EpisodeConfig
 from lirl.world.scenarios import scenario_config
@@ -46,21 +47,34 @@ class _IntoTheWall:
         return np.array([[1.0, 0.0]], dtype=np.float32)
 
 
-def _episode(escape_after: int | None) -> dict[str, Any]:
+class _StandsStill:
+    """An agent whose mean action is to stand still and whose samples drive about."""
+
+    def __init__(self) -> None:
+        self.rng = np.random.default_rng(0)
+
+    def act(self, observation: Any, deterministic: bool = True) -> np.ndarray:
+        if deterministic:
+            return np.zeros((1, 2), dtype=np.float32)
+        return self.rng.uniform([0.5, -1.0], [1.0, 1.0], (1, 2)).astype(np.float32)
+
+
+def _episode(
+    agent: Any, escape_after: int | None = None, sample_after: int | None = None
+) -> dict[str, Any]:
     config = scenario_config(
         "office", map_seed=1, map_size=14.0, episode=EpisodeConfig(max_time=None)
     )
-    controller = PolicyController(
-        _IntoTheWall(),  # type: ignore[arg-type]
-        gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32),
-    )
+    controller = PolicyController(agent, gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32))
     if escape_after is not None:
         controller.escape = StuckEscape(escape_after)
+    if sample_after is not None:
+        controller.stall = StallEscape(sample_after)
     return run_episode(controller, config, seed=3, max_steps=300)
 
 
 def test_a_policy_that_drives_into_a_wall_escapes_with_the_rule_and_not_without() -> None:
-    plain, escaping = _episode(None), _episode(5)
+    plain, escaping = _episode(_IntoTheWall()), _episode(_IntoTheWall(), escape_after=5)
     assert "escapes" not in plain
     assert plain["collisions"] > 100  # pinned against the first wall it meets
     # every fifth collision in a row ends in a half turn, and the robot crosses the room
@@ -70,9 +84,26 @@ def test_a_policy_that_drives_into_a_wall_escapes_with_the_rule_and_not_without(
     assert escaping["coverage"] > plain["coverage"]
 
 
-def test_the_rule_is_refused_for_a_planner(capsys: pytest.CaptureFixture[str]) -> None:
+def test_steps_without_new_coverage_switch_to_sampling_until_progress() -> None:
+    stall = StallEscape(after=2)
+    still, moving = {"new_area": 0.0}, {"new_area": 0.3}
+    assert [stall.sample_now(i) for i in ({}, still, still, still, moving, still)] == [
+        False, False, True, True, False, False,
+    ]  # fmt: skip
+    assert stall.sampled_steps == 2
+    with pytest.raises(ValueError, match="--sample-when-stalled must be a positive"):
+        StallEscape(after=-1)
+
+
+def test_a_policy_whose_mean_stands_still_covers_ground_once_stalls_are_sampled() -> None:
+    plain, sampling = _episode(_StandsStill()), _episode(_StandsStill(), sample_after=10)
+    assert plain["path_length_m"] == 0.0 and "stall_sampled_steps" not in plain
+    assert sampling["stall_sampled_steps"] > 0
+    assert sampling["coverage"] > 2 * plain["coverage"]
+
+
+@pytest.mark.parametrize("flag", ["--escape-when-stuck", "--sample-when-stalled"])
+def test_the_rules_are_refused_for_a_planner(flag: str, capsys: pytest.CaptureFixture[str]) -> None:
     argv = ["eval", "--agent", "spiral-stc", "--scenario", "office", "--episodes", "1"]
-    assert main([*argv, "--escape-when-stuck", "5"]) == 2
-    assert "--escape-when-stuck is for learned agents, not planner 'spiral-stc'" in (
-        capsys.readouterr().err
-    )
+    assert main([*argv, flag, "5"]) == 2
+    assert f"{flag} is for learned agents, not planner 'spiral-stc'" in capsys.readouterr().err
