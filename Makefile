@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test lint bench clean
+.PHONY: install demo test lint bench results-small clean
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -31,6 +31,13 @@ bench: $(STAMP)
 	$(BIN)/lirl bench env --scenario office --steps 20000
 	$(BIN)/lirl bench env --scenario warehouse --steps 20000
 	$(BIN)/lirl bench env --scenario outdoor --steps 20000
+
+# The paper's experiments at the small scale (about 10 hours on 2 cores, resumable: run it
+# again after a kill), copied into results/small/ with their report (docs/benchmarks.md).
+results-small: $(STAMP)
+	$(BIN)/lirl experiment run all --scale small --out runs/exp/small --cpus-per-trial 1
+	$(BIN)/python benchmarks/export_experiment.py runs/exp/small results/small
+	$(BIN)/lirl experiment report results/small --html
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache .mypy_cache .ruff_cache
