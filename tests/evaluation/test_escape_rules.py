@@ -107,3 +107,11 @@ def test_the_rules_are_refused_for_a_planner(flag: str, capsys: pytest.CaptureFi
     argv = ["eval", "--agent", "spiral-stc", "--scenario", "office", "--episodes", "1"]
     assert main([*argv, flag, "5"]) == 2
     assert f"{flag} is for learned agents, not planner 'spiral-stc'" in capsys.readouterr().err
+
+
+def test_sampling_when_stalled_is_refused_beside_sampled_actions(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    argv = ["eval", "--agent", "pretrained:sac-rooms", "--scenario", "office", "--episodes", "1"]
+    assert main([*argv, "--stochastic", "--sample-when-stalled", "20"]) == 2
+    assert "--sample-when-stalled is for the mean action" in capsys.readouterr().err

@@ -13,7 +13,8 @@ world, and every learned agent gets them alike (``lirl eval --escape-when-stuck 
   (v = 0, full ω) for the steps a half turn takes at its top angular speed, then the
   policy drives again. A circular robot turning on the spot never collides.
 * :class:`StallEscape` — after N steps without new coverage the policy's own sampled
-  actions drive (as in training) until it covers new ground again.
+  actions drive (as in training) until it covers new ground again; for the mean action
+  (sampled actions sample anyway), the steps of a half turn not counted.
 """
 
 from __future__ import annotations

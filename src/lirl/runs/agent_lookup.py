@@ -45,6 +45,10 @@ def make_controller(
             if given:
                 raise ValueError(f"{flag} is for learned agents, not planner {name_or_path!r}")
         return make_planner(name_or_path, seed)
+    if stochastic and sample_after is not None:
+        raise ValueError(
+            "--sample-when-stalled is for the mean action: --stochastic samples every step"
+        )
     if name_or_path.startswith(PREFIX):
         name = name_or_path.removeprefix(PREFIX)
         controller = load_pretrained(name, deterministic=not stochastic, seed=seed)
