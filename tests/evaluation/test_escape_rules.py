@@ -3,6 +3,7 @@ sampled actions after N steps without new coverage."""
 
 from __future__ import annotations
 
+import math
 from types import SimpleNamespace
 from typing import Any
 
@@ -15,6 +16,7 @@ from lirl.evaluation.escape_rules import StallEscape, StuckEscape
 from lirl.evaluation.harness import run_episode
 from lirl.runs.policy_controller import PolicyController
 from lirl.world.config import EpisodeConfig
+from lirl.world.env import CoverageEnv
 from lirl.world.scenarios import scenario_config
 
 
@@ -27,17 +29,31 @@ def _env(omega_max: float, dt: float) -> Any:
 
 def test_three_collisions_in_a_row_start_a_half_turn_and_one_free_step_resets_the_count() -> None:
     escape = StuckEscape(after=3)
-    escape.reset(_env(omega_max=1.0, dt=0.5))  # π / 0.5 rad per step → 7 steps
-    assert escape.half_turn_steps == 7
+    escape.reset(_env(omega_max=1.0, dt=0.5))  # 0.5 rad per step: 6 full steps and a part
     hit, free = {"collided": True}, {"collided": False}
     assert [escape.override(i) for i in (hit, hit, free, hit, hit)] == [None] * 5
-    first = escape.override(hit)
-    assert first is not None and first.tolist() == [0.0, 1.0]
-    assert all(escape.override(hit) is not None for _ in range(6))  # the rest of the turn
+    turn = [escape.override(hit) for _ in range(7)]  # the third hit in a row, then the turn
+    assert all(a is not None and a[0] == 0.0 for a in turn)
+    assert sum(float(a[1]) * 0.5 for a in turn if a is not None) == pytest.approx(math.pi)
     assert escape.override(hit) is None  # the policy drives again, the count starts over
     assert escape.escapes == 1
     with pytest.raises(ValueError, match="--escape-when-stuck must be a positive"):
         StuckEscape(after=0)
+
+
+def test_the_robot_faces_the_other_way_after_an_escape() -> None:
+    config = scenario_config("office", map_seed=1, map_size=14.0)
+    env = CoverageEnv(config)
+    env.reset(seed=0)
+    escape = StuckEscape(after=1)
+    escape.reset(env)
+    heading = env.world.pose[2]
+    action = escape.override({"collided": True})
+    while action is not None:
+        env.step(action)
+        action = escape.override({"collided": False})
+    turned = math.remainder(env.world.pose[2] - heading, 2 * math.pi)
+    assert abs(turned) == pytest.approx(math.pi, abs=1e-6)
 
 
 class _IntoTheWall:
@@ -86,8 +102,10 @@ def test_a_policy_that_drives_into_a_wall_escapes_with_the_rule_and_not_without(
 
 def test_steps_without_new_coverage_switch_to_sampling_until_progress() -> None:
     stall = StallEscape(after=2)
-    still, moving = {"new_area": 0.0}, {"new_area": 0.3}
-    assert [stall.sample_now(i) for i in ({}, still, still, still, moving, still)] == [
+    env = CoverageEnv(scenario_config("office", map_seed=1, map_size=14.0))
+    _, at_reset = env.reset(seed=0)
+    still, moving = {"new_area": 0.0, "sim_time": 1.0}, {"new_area": 0.3, "sim_time": 1.5}
+    assert [stall.sample_now(i) for i in (at_reset, still, still, still, moving, still)] == [
         False, False, True, True, False, False,
     ]  # fmt: skip
     assert stall.sampled_steps == 2

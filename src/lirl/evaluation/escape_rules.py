@@ -9,12 +9,12 @@ environment turns the robot by 180°. Here such rules are part of the controller
 world, and every learned agent gets them alike (``lirl eval --escape-when-stuck N``,
 ``--sample-when-stalled N``); report a policy with and without them.
 
-* :class:`StuckEscape` — after N collided steps in a row the robot turns on the spot
-  (v = 0, full ω) for the steps a half turn takes at its top angular speed, then the
-  policy drives again. A circular robot turning on the spot never collides.
-* :class:`StallEscape` — after N steps without new coverage the policy's own sampled
-  actions drive (as in training) until it covers new ground again; for the mean action
-  (sampled actions sample anyway), the steps of a half turn not counted.
+* :class:`StuckEscape` — after N collided steps in a row the robot turns on the spot by
+  180° (v = 0, full ω, the last step a part of it), then the policy drives again. A
+  circular robot turning on the spot never collides.
+* :class:`StallEscape` — with the mean action only: after N steps without new coverage
+  the policy's own sampled actions drive (as in training) until it covers new ground
+  again. Steps spent in a :class:`StuckEscape` turn are not counted.
 """
 
 from __future__ import annotations
@@ -24,8 +24,6 @@ from typing import Any
 
 import numpy as np
 
-TURN_ON_THE_SPOT = np.array([0.0, 1.0], dtype=np.float32)  # (v/v_max, ω/ω_max)
-
 
 class StuckEscape:
     """Counts collided steps in a row; after ``after`` of them, a half turn on the spot."""
@@ -34,31 +32,30 @@ class StuckEscape:
         if not isinstance(after, int) or after < 1:
             raise ValueError(f"--escape-when-stuck must be a positive number of steps: {after!r}")
         self.after = after
-        self.half_turn_steps = 1
+        self.turn: list[float] = [1.0]  # ω/ω_max of each step of a half turn
         self.in_a_row = 0
-        self.turning = 0
+        self.turning: list[float] = []
         self.escapes = 0
 
     def reset(self, env: Any) -> None:
         config = env.unwrapped.config
         rate = config.robot.max_angular_speed * config.episode.dt  # radians per step
-        self.half_turn_steps = max(1, math.ceil(math.pi / rate - 1e-9))
+        full_steps = math.ceil(math.pi / rate - 1e-9) - 1
+        self.turn = [1.0] * full_steps + [(math.pi - full_steps * rate) / rate]  # sums to π
         self.in_a_row = 0
-        self.turning = 0
+        self.turning = []
         self.escapes = 0
 
     def override(self, info: dict[str, Any] | None) -> np.ndarray | None:
         """The escape's action for this step, or None to let the policy act."""
-        if self.turning > 0:
-            self.turning -= 1
-            return TURN_ON_THE_SPOT.copy()
-        self.in_a_row = self.in_a_row + 1 if info and info.get("collided") else 0
-        if self.in_a_row < self.after:
-            return None
-        self.in_a_row = 0
-        self.turning = self.half_turn_steps - 1
-        self.escapes += 1
-        return TURN_ON_THE_SPOT.copy()
+        if not self.turning:
+            self.in_a_row = self.in_a_row + 1 if info and info.get("collided") else 0
+            if self.in_a_row < self.after:
+                return None
+            self.in_a_row = 0
+            self.turning = list(self.turn)
+            self.escapes += 1
+        return np.array([0.0, self.turning.pop(0)], dtype=np.float32)
 
 
 class StallEscape:
@@ -77,7 +74,7 @@ class StallEscape:
 
     def sample_now(self, info: dict[str, Any] | None) -> bool:
         """Whether this step's action is to be sampled rather than the policy's mean."""
-        if info is not None and "new_area" in info:  # the first step has no outcome yet
+        if info and info.get("sim_time", 0.0) > 0.0:  # reset's info is no step's outcome
             self.since_progress = 0 if info["new_area"] > 0.0 else self.since_progress + 1
         if self.since_progress < self.after:
             return False

@@ -32,17 +32,16 @@ def make_controller(
 ) -> Controller:
     """A planner by name (``spiral-stc``, ``ba-star``, ``frontier``, ``random``), a shipped
     model (``pretrained:NAME``, see ``lirl models``) or a checkpoint; a learned one acts
-    by its policy's mean unless ``stochastic`` (then it samples, from ``seed``), with
-    ``escape_after`` turns half round on the spot after that many collisions in a row and
-    with ``sample_after`` samples after that many steps without new coverage
-    (:mod:`lirl.evaluation.escape_rules`)."""
+    by its policy's mean unless ``stochastic`` (then it samples, from ``seed``). The escape
+    rules of :mod:`lirl.evaluation.escape_rules`: ``escape_after`` collisions in a row make
+    it turn 180° on the spot, ``sample_after`` steps without new coverage make it sample."""
     if name_or_path in PLANNERS:
         for flag, given in (
             ("--stochastic", stochastic),
             ("--escape-when-stuck", escape_after),
             ("--sample-when-stalled", sample_after),
         ):
-            if given:
+            if given not in (None, False):  # 0 is a value given, and refused as such
                 raise ValueError(f"{flag} is for learned agents, not planner {name_or_path!r}")
         return make_planner(name_or_path, seed)
     if stochastic and sample_after is not None:
