@@ -32,11 +32,12 @@ def export(source: Path, target: Path) -> int:
     copied = 0
     for trial in sorted((source / "trials").glob(f"*/{RESULT}")):
         here, there = trial.parent, target / "trials" / trial.parent.name
-        (there / "run").mkdir(parents=True, exist_ok=True)
+        there.mkdir(parents=True, exist_ok=True)
         for name in ("run.toml", RESULT):
             if (here / name).is_file():
                 shutil.copy2(here / name, there / name)
-        if (here / "run" / "episodes.csv").is_file():
+        if (here / "run" / "episodes.csv").is_file():  # trained trials only
+            (there / "run").mkdir(exist_ok=True)
             shutil.copy2(here / "run" / "episodes.csv", there / "run" / "episodes.csv")
         for evaluation in here.glob("eval_*.json"):
             data = json.loads(evaluation.read_text())

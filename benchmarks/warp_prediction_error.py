@@ -183,10 +183,16 @@ def picture(
 
     maps, actions, episodes = run["maps"], run["actions"], run["episodes"]
     start = next(
-        t
-        for t in range(len(maps) // 2, len(maps) - HORIZON)
-        if episodes[t] == episodes[t + HORIZON] and np.abs(actions[t : t + HORIZON, 0]).min() > 0.3
+        (
+            t
+            for t in range(len(maps) // 2, len(maps) - HORIZON)
+            if episodes[t] == episodes[t + HORIZON]
+            and np.abs(actions[t : t + HORIZON, 0]).min() > 0.3
+        ),
+        None,
     )  # mid-episode, driving
+    if start is None:
+        raise SystemExit(f"no {HORIZON}-step driving window to draw: give more --steps")
     window = torch.from_numpy(actions[start : start + HORIZON][None]).float()
     obs = {k: torch.from_numpy(run[k][start : start + 1]) for k in ("maps", "lidar")}
     rows: dict[str, list[np.ndarray]] = {"real": [], "warp from actions": []}

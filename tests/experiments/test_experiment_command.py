@@ -119,7 +119,7 @@ def test_small_scale_trains_on_a_short_horizon_and_evaluates_at_the_worlds_cap()
     assert trained_on == pytest.approx(settings["train_time_cap"] * ideal)
     # enough training episodes for a learning curve, at most the budget's worth
     episodes = trial.config.total_steps * world.episode.dt / trained_on
-    assert 20 <= episodes < trial.config.total_steps
+    assert 20 <= episodes <= 40  # scales.toml: "about 24 episodes on the warehouse"
     evaluated_on = trial_world(trial, settings, changed=False).episode.max_time
     assert evaluated_on == world.episode.max_time > trained_on
     prior = next(t for t in trials(load_experiment("fig4"), "small") if "kinematic" in t.id)

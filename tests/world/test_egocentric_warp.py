@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from lirl.world import egocentric_warp as ew
+from lirl.world import reference
 from lirl.world.config import EnvConfig, RobotConfig
 from lirl.world.env import CoverageEnv
 from lirl.world.kernels import CHANNELS, COVERAGE, OBSTACLE
@@ -245,3 +246,47 @@ def test_the_warp_never_lowers_coverage_at_the_robot_and_keeps_shape_and_dtype(
         centre = warped[:, k, 15:17, 15:17]
         assert (centre >= math.floor(0.95 * share * 255)).all(), (scale, centre.min())
     assert (warped[:, COVERAGE, 15:17, 15:17] == 255).all()
+
+
+@pytest.mark.parametrize(
+    "sweep",
+    [
+        (1.0, 0.0, 0.0, 1.0, 0.0),  # straight ahead
+        (-0.6, 0.0, 0.0, -0.6, 0.0),  # reversing
+        (0.55, 0.3, 1.0, 1.2, 0.8),  # a left arc
+        (0.2, -0.1, -1.0, 0.4, -2.5),  # a tight right arc
+        (0.0, 0.0, 0.9, 0.0, 0.0),  # turning on the spot
+    ],
+)
+@pytest.mark.parametrize("side", [0.1, 0.4, 1.6])
+def test_the_painted_sweep_is_each_pixels_swept_share(
+    sweep: tuple[float, ...], side: float
+) -> None:
+    """The kernel's closed-form distance and edge supersampling against dense sampling of
+    every pixel, from a fine pixel (a sixth of the tool radius) to a coarse one (2.7×)."""
+    size, tool = 16, 0.6
+    dx, dy, turn, length, curvature = sweep
+    sweeps = np.array([[dx, dy, math.cos(turn), math.sin(turn), length, curvature]])
+    reaches = np.array([max(abs(length), math.hypot(dx, dy)) + tool])
+    out = np.zeros((1, CHANNELS, size, size), dtype=np.uint8)
+    ew._paint_sweep(out, 0, side, sweeps, reaches, tool, ew.SUPERSAMPLE)
+    painted = out[0, COVERAGE].astype(np.float64) / 255.0
+    expected = reference.swept_fractions(size, side, sweep, tool)
+    error = np.abs(painted - expected)
+    # The kernel measures a pixel the region's edge crosses by 16 or more points, the
+    # reference by 576: a tenth of a pixel apart at most, a few per cent of the swept area.
+    assert error.max() < 0.12
+    assert error.mean() < 0.01
+    assert painted.sum() == pytest.approx(expected.sum(), rel=0.05)
+
+
+def test_the_level_kernel_is_the_upsampled_coarser_scale_around_the_image() -> None:
+    rng = np.random.default_rng(0)
+    maps = rng.integers(0, 256, (3, 4 * CHANNELS, 32, 32), dtype=np.uint8)
+    for scale, margin in ((0, 0), (0, 10), (1, 48), (2, 5), (3, 0)):
+        got = ew._level(maps, scale, margin, 32, 4)
+        want = reference.padded_level(maps, scale, margin, 32, 4)
+        assert got.shape == want.shape
+        np.testing.assert_allclose(got, want, atol=1e-6)
+    with pytest.raises(ValueError, match="no coarser scale"):
+        ew._level(maps, 3, 4, 32, 4)

@@ -32,6 +32,7 @@ from lirl.world.env import CoverageEnv
 # time; the controller had nothing left (``controller.done``); the caller's --max-steps.
 END_REASONS = ("goal", "time_limit", "stalled", "done", "max_steps")
 
+RULE_COUNTS = ("escapes", "stall_sampled_steps")  # lirl.evaluation.escape_rules, per episode
 SUMMARY_KEYS = (
     "coverage",
     "t90_min",
@@ -248,7 +249,8 @@ def _episode_job(
 def summarize(episodes: list[dict[str, Any]]) -> dict[str, dict[str, float | int]]:
     """Mean, std, 95 % CI and the count of missing values (e.g. 95 % not reached) per metric."""
     out: dict[str, dict[str, float | int]] = {}
-    for key in SUMMARY_KEYS:
+    rules = [k for k in RULE_COUNTS if all(k in e for e in episodes)]  # when the rules ran
+    for key in (*SUMMARY_KEYS, *rules):
         values = [float(e[key]) for e in episodes]
         s = metrics.summarize(values).as_dict()
         s["not_reached"] = sum(1 for v in values if math.isnan(v))

@@ -297,7 +297,11 @@ def _fig4(report: Report, part: Experiment) -> None:
         if reached:
             axis.legend(fontsize=8)
     if not reached:
-        report.add("No training episode finished within this scale's budget: no curve to draw.", "")
+        report.add(
+            "No training episode finished within this scale's budget and training horizon: "
+            "no curve to draw.",
+            "",
+        )
         plt.close(fig)
     else:
         report.figure(fig, "fig4_learning_curves", f"learning curves on {WORLD_NAMES[world]}")
@@ -319,7 +323,8 @@ def _fig4(report: Report, part: Experiment) -> None:
                 report,
                 claim,
                 "inconclusive",
-                "neither reaches 90 % within this scale's budget: the claim is not tested.",
+                "neither reaches 90 % in a training episode within this scale's budget and "
+                "training horizon (its train_time_cap): the claim is not tested.",
             )
         elif max(a) < min(b):
             _verdict(
@@ -487,22 +492,21 @@ def _table3(report: Report, part: Experiment) -> None:
     report.add("")
     for claim in part.claims:
         reached = stat(full, "t95_min").n
-        verdicts = [longer[v] for v in claim.get("ablations", list(longer)) if v in longer]
-        if not verdicts or reached == 0:
-            _verdict(
-                report,
-                claim,
-                "inconclusive",
-                "full LIRL does not reach 95 % coverage at this scale, so no time to 95 % "
-                "is there to lengthen.",
-            )
+        listed = claim.get("ablations", list(longer))
+        verdicts = [longer[v] for v in listed if v in longer]
+        missing = len(listed) - len(verdicts)
+        if reached == 0:
+            why = "full LIRL does not reach 95 % coverage at this scale, so no time to 95 % is "
+            _verdict(report, claim, "inconclusive", why + "there to lengthen.")
             continue
+        if missing:
+            verdicts.append("inconclusive")
         _verdict(
             report,
             claim,
             _combine(verdicts),
-            f"{verdicts.count('holds')} of {len(verdicts)} ablations take longer with intervals "
-            "apart.",
+            f"{verdicts.count('holds')} of {len(listed)} ablations take longer with intervals "
+            f"apart; {missing} without finished trials.",
         )
 
 

@@ -110,7 +110,7 @@ def load_experiment(name: str) -> Experiment:
             planners=tuple(dict.fromkeys(x for p in parts for x in p.planners)),
             parts=parts,
         )
-    return Experiment(
+    experiment = Experiment(
         name=name,
         title=data["title"],
         worlds=tuple(data["worlds"]),
@@ -120,6 +120,11 @@ def load_experiment(name: str) -> Experiment:
         paper=dict(data.get("paper", {})),
         claims=tuple(data.get("claims", ())),
     )
+    for claim in experiment.claims:
+        unknown = set(claim.get("ablations", ())) - set(experiment.variants)
+        if unknown:
+            raise ValueError(f"{name}: claim {claim['id']!r} names no variant {sorted(unknown)}")
+    return experiment
 
 
 def load_scale(scale: str) -> dict[str, Any]:
@@ -239,5 +244,7 @@ def trial_world(trial: Trial, settings: dict[str, Any], changed: bool) -> EnvCon
     horizon), with or without the protocol's changes."""
     env = world_config(trial.world, settings)
     if trial.config is not None:
-        env = replace(run_world_config(trial.config), episode=env.episode)
+        trained = run_world_config(trial.config)
+        cap = env.episode.max_time
+        env = replace(trained, episode=replace(trained.episode, max_time=cap))
     return replace(env, changes=trial.protocol.changes) if changed else env

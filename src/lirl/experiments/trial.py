@@ -156,13 +156,14 @@ def _write_atomically(path: Path, data: dict[str, Any]) -> None:
 
 
 def code_version() -> str:
-    """The package version and commit that ran: a suite resumed across commits says so."""
+    """The package version and commit (``-dirty`` with uncommitted changes) that finished a
+    trial: a suite resumed across commits says per trial which one it was."""
     from importlib.metadata import version
 
     here = Path(__file__).parent
     try:
         commit = subprocess.run(
-            ["git", "-C", str(here), "rev-parse", "--short", "HEAD"],
+            ["git", "-C", str(here), "describe", "--always", "--dirty"],
             capture_output=True, text=True, check=True, timeout=5,
         ).stdout.strip()  # fmt: skip
     except (OSError, subprocess.SubprocessError):

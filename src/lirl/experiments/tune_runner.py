@@ -144,7 +144,6 @@ def _write_manifest(out: Path, name: str, scale: str, seeds: int | None, ids: li
         "scale": scale,
         "seeds": seeds,
         "trials": ids,
-        "code": code_version(),
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.platform()}",
         "runs": runs,
     }

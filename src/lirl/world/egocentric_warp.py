@@ -246,25 +246,28 @@ def _level(
     which the kernel reads as obstacle.
     """
     side = size + 2 * margin
+    offset = size * (factor - 1) // 2
+    if margin > 0 and ((scale + 2) * kernels.CHANNELS > maps.shape[1] or margin > offset):
+        raise ValueError(f"scale {scale} has no coarser scale to fill a {margin}-pixel border")
     level = np.empty((maps.shape[0], side, side, kernels.CHANNELS), dtype=np.float32)
     # Row (and column) k of the border is row (offset − margin + k) // factor of the
     # coarser image upsampled by the factor (half a fine pixel short when size·(factor−1)
     # is odd); the coarsest scale has no border (margin 0).
-    offset = size * (factor - 1) // 2
-    rows = (np.arange(side) + offset - margin) // factor
-    _fill_level(maps, scale * kernels.CHANNELS, margin, rows, level)
+    coarse_index = (np.arange(side) + offset - margin) // factor
+    _fill_level(maps, scale * kernels.CHANNELS, margin, coarse_index, level)
     return level
 
 
 @njit(cache=True)
 def _fill_level(
-    maps: np.ndarray, first: int, margin: int, rows: np.ndarray, level: np.ndarray
+    maps: np.ndarray, first_channel: int, margin: int, coarse_index: np.ndarray, level: np.ndarray
 ) -> None:
-    """``level`` (B, side, side, 3): the channels from ``first`` on in the middle, the next
-    scale's at ``rows`` of it around them, as fractions of 255."""
+    """``level`` (B, side, side, 3): the channels from ``first_channel`` on in the middle,
+    the next scale's around them (its row and column ``coarse_index[k]`` at the level's
+    row or column k), as fractions of 255."""
     channels = level.shape[3]
     size = maps.shape[2]
-    scale = np.float32(1.0 / 255.0)
+    to_fraction = np.float32(1.0 / 255.0)
     for b in range(level.shape[0]):
         for i in range(level.shape[1]):
             for j in range(level.shape[2]):
@@ -272,38 +275,35 @@ def _fill_level(
                 inside = 0 <= fi < size and 0 <= fj < size
                 for ch in range(channels):
                     if inside:
-                        level[b, i, j, ch] = maps[b, first + ch, fi, fj] * scale
+                        value = maps[b, first_channel + ch, fi, fj]
                     else:
-                        level[b, i, j, ch] = (
-                            maps[b, first + channels + ch, rows[i], rows[j]] * scale
-                        )
+                        coarse = first_channel + channels + ch
+                        value = maps[b, coarse, coarse_index[i], coarse_index[j]]
+                    level[b, i, j, ch] = value * to_fraction
 
 
 def _paint_sweep(
     out: NDArray[np.uint8],
     scale: int,
     side: float,
-    params: NDArray[np.float64],
+    sweeps: NDArray[np.float64],
+    reaches: NDArray[np.float64],
     tool_radius: float,
     supersample: int,
 ) -> None:
     """Raise every pixel's coverage at ``scale`` to the fraction of it the tool's disc
     sweeps on the arc (:func:`_covered_fraction`); coverage is never lowered.
 
-    ``params`` is (B, 5): (dx, dy, dθ, length, curvature). Only the window around the
-    robot that any sample's sweep can reach is visited.
+    ``sweeps`` is (B, 6): (dx, dy, cos dθ, sin dθ, length, curvature); ``reaches`` (B,)
+    bounds each sweep's distance from the robot at t+1. Only the window around the robot
+    that any sample's sweep can reach is visited.
     """
-    sweeps = np.column_stack(
-        [params[:, :2], np.cos(params[:, 2]), np.sin(params[:, 2]), params[:, 3:]]
-    )
     size = out.shape[-1]
     half = 0.5 * (size - 1)
-    # Every point of the arc lies within its length of its end, the robot at t+1.
-    extents = np.maximum(np.abs(params[:, 3]), np.hypot(params[:, 0], params[:, 1])) + tool_radius
-    extent = int(math.ceil(float(np.max(extents)) / side)) + 1
+    extent = int(math.ceil(float(np.max(reaches)) / side)) + 1
     lo, hi = max(0, int(math.floor(half - extent))), min(size, int(math.ceil(half + extent)) + 1)
     coverage = out[:, scale * kernels.CHANNELS + kernels.COVERAGE]
-    _paint_kernel(coverage, lo, hi, side, sweeps, extents, tool_radius, supersample)
+    _paint_kernel(coverage, lo, hi, side, sweeps, reaches, tool_radius, supersample)
 
 
 def warp_maps(
@@ -370,7 +370,12 @@ def warp_maps(
             pose = np.array([centre + change[b, 0], centre + change[b, 1], change[b, 2]])
             kernels.sample_egocentric((level[b],), pose, side, 1, 1, size, out[b, channels])
     if paint:
-        params = np.column_stack([change, *_sweep(actions, config, given)])
+        length, curvature = _sweep(actions, config, given)
+        turn = change[:, 2]
+        sweeps = np.column_stack([change[:, :2], np.cos(turn), np.sin(turn), length, curvature])
+        # Every point of the arc lies within its length of its end, the robot at t+1.
+        tool = config.robot.tool_radius
+        reaches = np.maximum(np.abs(length), np.hypot(change[:, 0], change[:, 1])) + tool
         for scale, side in enumerate(sides):
-            _paint_sweep(out, scale, side, params, config.robot.tool_radius, supersample)
+            _paint_sweep(out, scale, side, sweeps, reaches, tool, supersample)
     return out[0] if single else out
