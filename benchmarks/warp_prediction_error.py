@@ -16,8 +16,8 @@ every recorded frame, the mean squared error over the maps in [0, 1] of:
 
 then the warp's error per channel; each LIM's imagined reward (its reward head along the
 same open-loop steps) against the env's reward and its area term R_area, as MSE and as
-R² = 1 − MSE / Var (0: no better than the mean reward); the command line and the
-1-minute load average. ``--figure PATH`` also draws one held-out window: the real maps
+R² = 1 − MSE / Var (0: no better than the mean reward); the median time of one warp of
+128 observations; the command line and the 1-minute load average. ``--figure PATH`` also draws one held-out window: the real maps
 t+1..t+5 (finest scale) above each prediction of them.
 
     python benchmarks/warp_prediction_error.py
@@ -53,6 +53,7 @@ CHANNEL_NAMES = ("coverage", "obstacle", "frontier")
 # The world-model test's small sizes (tests/learners/test_world_model.py), 16 windows a batch.
 LIM = LIMConfig(latent_dim=16, hidden_dim=64, feature_dim=64, decoder_channels=8)
 PRIORS = ("none", "kinematic")
+WARP_BATCH = 128
 
 
 def pose_in_frame(before: np.ndarray, after: np.ndarray) -> np.ndarray:
@@ -224,6 +225,19 @@ def picture(
     print(f"saved {save_figure(fig, path)}")
 
 
+def warp_time(config: EnvConfig, run: dict[str, np.ndarray]) -> float:
+    """Median ms of one warp of WARP_BATCH recorded observations (what LIM warps per batch)."""
+    maps = np.resize(run["maps"], (WARP_BATCH, *run["maps"].shape[1:]))
+    actions = np.resize(run["actions"], (WARP_BATCH, 2))
+    warp_maps(maps, actions, config)  # compiles the kernels
+    times = []
+    for _ in range(5):
+        start = time.perf_counter()
+        warp_maps(maps, actions, config)
+        times.append(time.perf_counter() - start)
+    return 1e3 * float(np.median(times))
+
+
 def print_rewards(totals: dict[str, np.ndarray], count: int, models: dict[str, WorldModel]) -> None:
     """The imagined reward's MSE and R² against the env's reward, per horizon and model."""
     mean, square = totals["rewards"][:, 0] / count, totals["rewards"][:, 1] / count
@@ -262,6 +276,8 @@ def main() -> None:
             totals[name] = totals.get(name, 0) + value
         if args.figure and seed == args.seeds[0]:
             picture(config, run, models, args.figure)
+        if seed == args.seeds[0]:
+            warp_ms = warp_time(config, run)
     count = int(totals["count"])
     names = ("repeat", "actions", "poses", *models)
     mse = {name: totals[name] / count for name in names}
@@ -290,6 +306,7 @@ def main() -> None:
         print(f"| {k + 1} | " + " | ".join(f"{v:.4f}" for v in per) + " |")
     if models:
         print_rewards(totals, count, models)
+    print(f"\none warp of a batch of {WARP_BATCH} observations: {warp_ms:.1f} ms (median of 5)")
     command = " ".join(shlex.quote(a) for a in ["python", *sys.argv])
     elapsed = time.perf_counter() - start
     print(f"\n    {command}")
