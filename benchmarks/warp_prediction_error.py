@@ -17,8 +17,8 @@ every recorded frame, the mean squared error over the maps in [0, 1] of:
 then the warp's error per channel; each LIM's imagined reward (its reward head along the
 same open-loop steps) against the env's reward and its area term R_area, as MSE and as
 R² = 1 − MSE / Var (0: no better than the mean reward); the median time of one warp of
-128 observations; the command line and the 1-minute load average. ``--figure PATH`` also draws one held-out window: the real maps
-t+1..t+5 (finest scale) above each prediction of them.
+128 observations; the command line and the 1-minute load average. ``--figure PATH`` also
+draws one held-out window: the real maps t+1..t+5 (finest scale) above each prediction.
 
     python benchmarks/warp_prediction_error.py
     python benchmarks/warp_prediction_error.py --lim-updates 1000 \
