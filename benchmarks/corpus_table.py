@@ -44,6 +44,18 @@ def ends(counts: dict[str, int]) -> str:
     return ", ".join(f"{reason} {n}" for reason, n in counts.items() if n) or "—"
 
 
+def agent_label(config: dict[str, Any]) -> str:
+    """The agent with how it acted: sampled actions and the escape rules, where set."""
+    parts = [config["agent"]]
+    if config.get("stochastic"):
+        parts.append("sampled")
+    if config.get("escape_when_stuck") is not None:
+        parts.append(f"--escape-when-stuck {config['escape_when_stuck']}")
+    if config.get("sample_when_stalled") is not None:
+        parts.append(f"--sample-when-stalled {config['sample_when_stalled']}")
+    return ", ".join(parts)
+
+
 def planner_row(result: dict[str, Any]) -> str:
     episodes, maps = result["episodes"], result["maps"]
     reached = [m for m in maps if m["summary"]["t95_min"]["not_reached"] == 0]
@@ -52,7 +64,7 @@ def planner_row(result: dict[str, Any]) -> str:
     worst = max(m["summary"]["collisions_per_min"]["mean"] for m in maps)
     mode = maps[0]["env"]["coverage"]["mode"]
     cells = [
-        result["config"]["agent"],
+        agent_label(result["config"]),
         mode,
         f"{mean([e['coverage'] for e in episodes]):.1f}",
         f"{len(reached)}/{len(maps)}",
@@ -78,7 +90,7 @@ def map_rows(result: dict[str, Any]) -> list[str]:
         s = m["summary"]
         ratio = s["t95_over_bound"]["mean"]
         cells = [
-            result["config"]["agent"],
+            agent_label(result["config"]),
             Path(m["map"]).name,
             f"{s['coverage']['mean']:.1f}",
             "—" if ratio is None else f"{ratio:.2f}",
