@@ -72,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     from lirl.evaluation.corpus import evaluate_corpus, map_files
     from lirl.evaluation.harness import EvalConfig, evaluate
     from lirl.planners.registry import PLANNERS
-    from lirl.runs.agent_lookup import controller_factory, make_controller
+    from lirl.runs.agent_lookup import check_acting_flags, controller_factory, make_controller
     from lirl.runs.pretrained import PREFIX
     from lirl.world.config import EnvConfig
 
@@ -85,12 +85,12 @@ def run(args: argparse.Namespace) -> int:
     maps = map_files(args.maps) if args.maps is not None else []
     env = map_env(maps[0]) if maps else world_from_flags(args, args.scenario)
     controller, loaded = None, {}
-    # Made once here: a bad agent or a flag it cannot take is refused before any episode,
-    # and a run directory resolves to one checkpoint, which every episode (and the JSON)
-    # then names.
     rules = (args.escape_when_stuck, args.sample_when_stalled)
-    first = make_controller(args.agent, args.seed, args.stochastic, *rules)
+    check_acting_flags(args.agent, args.stochastic, *rules)
     if args.agent not in PLANNERS:
+        # Loaded once here: a bad agent is refused before any episode, and a run directory
+        # resolves to one checkpoint, which every episode (and the JSON) then names.
+        first = make_controller(args.agent, args.seed, args.stochastic, *rules)
         checkpoint = getattr(first, "checkpoint", None)
         loaded = {
             "checkpoint": checkpoint,

@@ -35,19 +35,9 @@ def make_controller(
     by its policy's mean unless ``stochastic`` (then it samples, from ``seed``). The escape
     rules of :mod:`lirl.evaluation.escape_rules`: ``escape_after`` collisions in a row make
     it turn 180° on the spot, ``sample_after`` steps without new coverage make it sample."""
+    check_acting_flags(name_or_path, stochastic, escape_after, sample_after)
     if name_or_path in PLANNERS:
-        for flag, given in (
-            ("--stochastic", stochastic),
-            ("--escape-when-stuck", escape_after),
-            ("--sample-when-stalled", sample_after),
-        ):
-            if given not in (None, False):  # 0 is a value given, and refused as such
-                raise ValueError(f"{flag} is for learned agents, not planner {name_or_path!r}")
         return make_planner(name_or_path, seed)
-    if stochastic and sample_after is not None:
-        raise ValueError(
-            "--sample-when-stalled is for the mean action: --stochastic samples every step"
-        )
     if name_or_path.startswith(PREFIX):
         name = name_or_path.removeprefix(PREFIX)
         controller = load_pretrained(name, deterministic=not stochastic, seed=seed)
@@ -58,6 +48,25 @@ def make_controller(
     if sample_after is not None:
         controller.stall = StallEscape(sample_after)
     return controller
+
+
+def check_acting_flags(
+    name_or_path: str, stochastic: bool, escape_after: int | None, sample_after: int | None
+) -> None:
+    """Refuse how-to-act flags the agent cannot take: none of them for a planner, and the
+    stall rule beside sampled actions (which sample every step already)."""
+    if name_or_path in PLANNERS:
+        for flag, given in (
+            ("--stochastic", stochastic),
+            ("--escape-when-stuck", escape_after),
+            ("--sample-when-stalled", sample_after),
+        ):
+            if given not in (None, False):  # 0 is a value given, and refused as such
+                raise ValueError(f"{flag} is for learned agents, not planner {name_or_path!r}")
+    elif stochastic and sample_after is not None:
+        raise ValueError(
+            "--sample-when-stalled is for the mean action: --stochastic samples every step"
+        )
 
 
 def learned_run_config(name_or_path: str) -> RunConfig:
