@@ -314,7 +314,9 @@ def _fig4(report: Report, part: Experiment) -> None:
     for claim in part.claims:
         mine, theirs = reached.get(claim["agent"], []), reached.get(claim["against"], [])
         if not mine or not theirs:
-            _verdict(report, claim, "inconclusive", "an agent has no finished training episode")
+            missing = [a for a in (claim["agent"], claim["against"]) if not reached.get(a)]
+            reason = f"no finished trial with a finished training episode of {', '.join(missing)}"
+            _verdict(report, claim, "inconclusive", reason + " yet.")
             continue
         a = [math.inf if f is None else f for f in mine]
         b = [math.inf if f is None else f for f in theirs]
