@@ -50,7 +50,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="a learned agent turns half round on the spot after N collisions in a row, like "
+        help="a learned agent turns 180° on the spot after N collisions in a row, like "
         "the public rl-cpp agent's 'flip when stuck' (its eval uses 5); each episode counts "
         "its escapes. Off by default: report a policy with and without it",
     )
