@@ -14,9 +14,11 @@ every recorded frame, the mean squared error over the maps in [0, 1] of:
   kinematic prior (``lim.prior = "kinematic"``: the warp plus a learned residual), the
   same small sizes and the same batches; ``--lim-updates 0`` leaves them out;
 
-then the warp's error per channel; each LIM's imagined reward (its reward head along the
-same open-loop steps) against the env's reward and its area term R_area, as MSE and as
-R² = 1 − MSE / Var (0: no better than the mean reward); the median time of one warp of
+then the warp's error per channel; R_area from the warp's swept disc against the env's
+(no learning: the rise of the finest scale's coverage); each LIM's imagined reward (its
+reward head along the same open-loop steps) against the env's reward and its area term
+R_area, as MSE and as R² = 1 − MSE / Var (0: no better than the mean reward); the
+median time of one warp of
 128 observations; the command line and the 1-minute load average. ``--figure PATH`` also
 draws one held-out window: the real maps t+1..t+5 (finest scale) above each prediction.
 
@@ -36,15 +38,16 @@ import time
 
 import numpy as np
 import torch
+from numpy.typing import NDArray
 
 from lirl.learners.lirl.config import LIMConfig
 from lirl.learners.lirl.lim_world_model import WorldModel
 from lirl.learners.random_steps import record_random_steps
 from lirl.learners.replay import SequenceSampler
 from lirl.world.config import EnvConfig
-from lirl.world.egocentric_warp import warp_maps
+from lirl.world.egocentric_warp import pixel_sides, warp_maps
 from lirl.world.env import CoverageEnv
-from lirl.world.kernels import CHANNELS
+from lirl.world.kernels import CHANNELS, COVERAGE
 from lirl.world.scenarios import scenario_config
 
 CPU = torch.device("cpu")
@@ -149,7 +152,16 @@ def errors(
     for k in range(1, HORIZON + 1):
         step = starts + k - 1
         change = pose_in_frame(poses[step], poses[step + 1])
+        unpainted = warp_maps(from_actions, actions[step], config, paint=False)
         from_actions = warp_maps(from_actions, actions[step], config)
+        real_area = run["areas"][step]
+        sums.setdefault("areas", np.zeros((HORIZON, 2)))[k - 1] += (
+            real_area.sum(),
+            (real_area**2).sum(),
+        )
+        sums.setdefault("area:warp", np.zeros(HORIZON))[k - 1] += (
+            (swept_reward(unpainted, from_actions, config) - real_area) ** 2
+        ).sum()
         from_poses = warp_maps(from_poses, actions[step], config, pose_change=change)
         real = maps[starts + k].astype(np.float64) / 255.0
         real_reward = run["rewards"][step]
@@ -238,6 +250,30 @@ def warp_time(config: EnvConfig, run: dict[str, np.ndarray]) -> float:
     return 1e3 * float(np.median(times))
 
 
+def swept_reward(before: np.ndarray, after: np.ndarray, config: EnvConfig) -> NDArray[np.float64]:
+    """R_area = λ_area · A_new / (swath · v_max · dt) (§3.1.3) with A_new the rise of the
+    finest scale's coverage between two warps, unpainted and painted: the area the warp
+    says the tool newly sweeps (all of the sweep lies in the finest window here)."""
+    coverage = slice(COVERAGE, COVERAGE + 1)
+    rise = after[:, coverage].astype(np.float64) - before[:, coverage].astype(np.float64)
+    side = pixel_sides(config)[0]
+    area = np.clip(rise, 0.0, None).sum(axis=(1, 2, 3)) / 255.0 * side * side
+    robot, dt = config.robot, config.episode.dt
+    return config.reward.area_weight * area / (config.swath_width * robot.max_linear_speed * dt)
+
+
+def print_area_reward(totals: dict[str, np.ndarray], count: int) -> None:
+    """R_area predicted from the warp's swept disc against the env's, per horizon."""
+    mean, square = totals["areas"][:, 0] / count, totals["areas"][:, 1] / count
+    variance = square - mean**2
+    print("\nR_area from the warp's swept disc (no learning) against the env's R_area:\n")
+    print("| k steps ahead | Var R_area | MSE | R² |")
+    print("|---|---|---|---|")
+    for k in range(HORIZON):
+        mse = totals["area:warp"][k] / count
+        print(f"| {k + 1} | {variance[k]:.4f} | {mse:.4f} | {1 - mse / variance[k]:.2f} |")
+
+
 def print_rewards(totals: dict[str, np.ndarray], count: int, models: dict[str, WorldModel]) -> None:
     """The imagined reward's MSE and R² against the env's reward, per horizon and model."""
     mean, square = totals["rewards"][:, 0] / count, totals["rewards"][:, 1] / count
@@ -304,6 +340,7 @@ def main() -> None:
     for k in range(HORIZON):
         per = mse["actions"][k].reshape(scales, CHANNELS).mean(axis=0)
         print(f"| {k + 1} | " + " | ".join(f"{v:.4f}" for v in per) + " |")
+    print_area_reward(totals, count)
     if models:
         print_rewards(totals, count, models)
     print(f"\none warp of a batch of {WARP_BATCH} observations: {warp_ms:.1f} ms (median of 5)")
