@@ -58,13 +58,21 @@ def make_training_env(config: RunConfig) -> gym.Env[Any, Any]:
     return CurriculumEnv(run_world(config), config.curriculum)
 
 
-def run_world(config: RunConfig) -> EnvConfig:
-    """The :class:`EnvConfig` of the run's ``env_id`` world (a lirl coverage env)."""
-    probe = make_env(config)
+def run_world(config: RunConfig, refusal: str | None = None) -> EnvConfig:
+    """The :class:`EnvConfig` of the run's ``env_id`` world (a lirl coverage env), read
+    off one env of it; ``refusal`` is the error for an env that cannot be made or is not
+    a coverage env (default: the curriculum's, and make_env's own)."""
+    try:
+        probe = make_env(config)
+    except ValueError as error:
+        if refusal is None:
+            raise
+        raise ValueError(refusal) from error
     try:
         world = probe.unwrapped
         if not isinstance(world, CoverageEnv):
-            raise ValueError(f"a curriculum needs a lirl coverage env, got {config.env_id!r}")
+            default = f"a curriculum needs a lirl coverage env, got {config.env_id!r}"
+            raise ValueError(refusal or default)
         return world.config
     finally:
         probe.close()
@@ -126,27 +134,18 @@ def _lirl(
         if lim.prior == "none":
             world_model = WorldModel(observation_space, action_dim, lim, device)
         else:
-            refusal = (
-                "lim.prior='kinematic' warps the maps by the robot's motion in a lirl "
-                f"coverage world; {config.env_id!r} has none it can read"
+            world = run_world(
+                config,
+                refusal="lim.prior='kinematic' warps the maps by the robot's motion in a lirl "
+                f"coverage world; {config.env_id!r} has none it can read",
             )
-            try:
-                probe = make_env(config)
-            except ValueError as error:
-                raise ValueError(refusal) from error
-            try:
-                world = probe.unwrapped
-                if not isinstance(world, CoverageEnv):
-                    raise ValueError(refusal)
-            finally:
-                probe.close()
-            if config.curriculum is not None and world.config.observation.cells_per_pixel is None:
+            if config.curriculum is not None and world.observation.cells_per_pixel is None:
                 raise ValueError(
                     "lim.prior='kinematic' with a curriculum needs "
                     "world.observation.cells_per_pixel set: its maps would change the "
                     "pixel size the warp moves by"
                 )
-            world_model = WorldModel(observation_space, action_dim, lim, device, world=world.config)
+            world_model = WorldModel(observation_space, action_dim, lim, device, world=world)
     return LIRL(
         observation_space,
         action_dim,

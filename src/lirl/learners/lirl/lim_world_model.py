@@ -91,6 +91,17 @@ def residual_logits(moved: torch.Tensor, residual: torch.Tensor) -> torch.Tensor
     return torch.logit(prior) + residual
 
 
+def _unit(key: str, values: torch.Tensor) -> torch.Tensor:
+    """An observation part as the decoder's Bernoulli targets in [0, 1] (maps are bytes)."""
+    return values.float().mul(1.0 / 255.0) if key == "maps" else values.float()
+
+
+def _bernoulli_nll(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """−log p(target | logits) summed per observation (first axis)."""
+    per_cell = F.binary_cross_entropy_with_logits(logits, target, reduction="none")
+    return per_cell.flatten(1).sum(1)
+
+
 class MapLidarDecoder(nn.Module):
     """z → logits of the maps (three stride-2 deconvolutions from side/8) and the lidar."""
 
@@ -282,13 +293,7 @@ class WorldModel:
             done_logits.append(d)
         logits = self.nets.decoder(z_flat)
         if self.world is None:
-            recon = sum(
-                F.binary_cross_entropy_with_logits(
-                    logits[k], flat[k].float().mul(1.0 / 255.0) if k == "maps" else flat[k].float(),
-                    reduction="none",
-                ).flatten(1).sum(1)
-                for k in logits
-            )  # fmt: skip
+            recon = sum(_bernoulli_nll(logits[k], _unit(k, flat[k])) for k in logits)
         else:  # o_1..o_L's maps: the residual on the warp of the real o_{t−1} by a_{t−1}
             recon = self._kinematic_reconstruction(logits, flat, seq)
         assert isinstance(recon, torch.Tensor)
@@ -327,13 +332,10 @@ class WorldModel:
         assert moved is not None
         decoded = logits["maps"].unflatten(0, (batch, length + 1))[:, 1:].flatten(0, 1)
         composed = residual_logits(moved, decoded)
-        target = maps[:, 1:].flatten(0, 1).float().mul(1.0 / 255.0)
-        per_map = F.binary_cross_entropy_with_logits(composed, target, reduction="none")
-        recon = F.pad(per_map.flatten(1).sum(1).view(batch, length), (1, 0)).flatten()
+        per_map = _bernoulli_nll(composed, _unit("maps", maps[:, 1:].flatten(0, 1)))
+        recon = F.pad(per_map.view(batch, length), (1, 0)).flatten()
         for key in (k for k in logits if k != "maps"):
-            recon = recon + F.binary_cross_entropy_with_logits(
-                logits[key], flat[key].float(), reduction="none"
-            ).flatten(1).sum(1)
+            recon = recon + _bernoulli_nll(logits[key], _unit(key, flat[key]))
         return recon
 
     def train_step(self, sequences: SequenceBatch) -> dict[str, float]:
