@@ -32,9 +32,13 @@ bench: $(STAMP)
 	$(BIN)/lirl bench env --scenario warehouse --steps 20000
 	$(BIN)/lirl bench env --scenario outdoor --steps 20000
 
-# The paper's experiments at the small scale (about 10 hours on 2 cores, resumable: run it
-# again after a kill), copied into results/small/ with their report (docs/benchmarks.md).
+# The paper's experiments at the small scale (resumable: run it again after a kill), copied
+# into results/small/ with their report (docs/benchmarks.md). The trials already committed
+# there are copied in first, so a new machine continues the suite instead of redoing them.
 results-small: $(STAMP)
+	mkdir -p runs/exp/small/trials
+	cp -Rn results/small/trials/. runs/exp/small/trials/
+	cp -n results/small/experiment.json runs/exp/small/
 	$(BIN)/lirl experiment run all --scale small --out runs/exp/small --cpus-per-trial 1
 	$(BIN)/python benchmarks/export_experiment.py runs/exp/small results/small
 	$(BIN)/lirl experiment report results/small --html
