@@ -7,20 +7,24 @@ every recorded frame, the mean squared error over the maps in [0, 1] of:
 * repeating the last frame;
 * the kinematic warp from the actions alone (``lirl.world.egocentric_warp.warp_maps``,
   applied k times), collisions unknown to it;
+* the same warp stopped where the obstacles in the robot's own maps stop it
+  (``contact_pose_change``, ``lim.contacts``);
 * the same warp to the true next poses (the env's ``info["pose"]``), the part of the
   error that is not the motion's;
 * LIM's open-loop ``predict`` after ``--lim-updates`` world-model steps on random steps
-  of another office variant (``--train-seed``), plain (the paper's) and with the
-  kinematic prior (``lim.prior = "kinematic"``: the warp plus a learned residual), the
-  same small sizes and the same batches; ``--lim-updates 0`` leaves them out;
+  of another office variant (``--train-seed``), plain (the paper's), with the
+  kinematic prior (``lim.prior = "kinematic"``: the warp plus a learned residual), and
+  with that prior and the swept-disc reward (``lim.reward = "swept"``), the same small
+  sizes and the same batches; ``--lim-updates 0`` leaves them out;
 
 then the warp's error per channel; R_area from the warp's swept disc against the env's
-(no learning: the rise of the finest scale's coverage); each LIM's imagined reward (its
-reward head along the same open-loop steps) against the env's reward and its area term
-R_area, as MSE and as R² = 1 − MSE / Var (0: no better than the mean reward); the
-median time of one warp of
-128 observations; the command line and the 1-minute load average. ``--figure PATH`` also
-draws one held-out window: the real maps t+1..t+5 (finest scale) above each prediction.
+(no learning: ``warp_maps(..., swept_area=)``, the rise of its coverage), and r from the
+warp with known contacts (that R_area minus the collision penalty where it stops);
+each LIM's imagined reward (open loop, along the same steps) against the env's reward and
+its area term R_area, as MSE and as R² = 1 − MSE / Var (0: no better than the mean
+reward); the median time of one warp of 128 observations; the command line and the
+1-minute load average. ``--figure PATH`` also draws one held-out window: the real maps
+t+1..t+5 (finest scale) above each prediction.
 
     python benchmarks/warp_prediction_error.py
     python benchmarks/warp_prediction_error.py --lim-updates 1000 \
@@ -38,16 +42,15 @@ import time
 
 import numpy as np
 import torch
-from numpy.typing import NDArray
 
 from lirl.learners.lirl.config import LIMConfig
 from lirl.learners.lirl.lim_world_model import WorldModel
 from lirl.learners.random_steps import record_random_steps
 from lirl.learners.replay import SequenceSampler
 from lirl.world.config import EnvConfig
-from lirl.world.egocentric_warp import pixel_sides, warp_maps
+from lirl.world.egocentric_warp import contact_pose_change, warp_maps
 from lirl.world.env import CoverageEnv
-from lirl.world.kernels import CHANNELS, COVERAGE
+from lirl.world.kernels import CHANNELS
 from lirl.world.scenarios import scenario_config
 
 CPU = torch.device("cpu")
@@ -55,7 +58,15 @@ HORIZON = 5
 CHANNEL_NAMES = ("coverage", "obstacle", "frontier")
 # The world-model test's small sizes (tests/learners/test_world_model.py), 16 windows a batch.
 LIM = LIMConfig(latent_dim=16, hidden_dim=64, feature_dim=64, decoder_channels=8)
-PRIORS = ("none", "kinematic")
+# The LIMs compared: the paper's, with the kinematic prior, and that with the swept-disc reward.
+VARIANTS = {
+    "plain": LIM,
+    "kinematic": dataclasses.replace(LIM, prior="kinematic"),
+    "kinematic, swept reward": dataclasses.replace(LIM, prior="kinematic", reward="swept"),
+    "kinematic, contacts, swept reward": dataclasses.replace(
+        LIM, prior="kinematic", reward="swept", contacts=True
+    ),
+}
 WARP_BATCH = 128
 
 
@@ -111,19 +122,18 @@ def record(seed: int, steps: int) -> tuple[EnvConfig, dict[str, np.ndarray]]:
 
 
 def trained_models(updates: int, seed: int) -> dict[str, WorldModel]:
-    """A plain and a kinematic LIM, ``updates`` steps each on the same batches of 600
-    random steps of office variant ``seed``, from the same initial weights (torch seed 0)."""
+    """Each of :data:`VARIANTS`, ``updates`` steps on the same batches of 600 random
+    steps of office variant ``seed``, from the same initial weights (torch seed 0)."""
     env = CoverageEnv(scenario_config("office", map_seed=seed))
     buffer = record_random_steps(env, 600, seed=seed)
     models = {}
-    for prior in PRIORS:
+    for name, config in VARIANTS.items():
         torch.manual_seed(0)
-        config = dataclasses.replace(LIM, prior=prior)  # type: ignore[arg-type]
         model = WorldModel(env.observation_space, 2, config, world=env.config)
         sampler = SequenceSampler(np.random.default_rng(seed))
         for _ in range(updates):
             model.train_step(sampler.sample(buffer, LIM.sequence_batch, LIM.sequence_length, CPU))
-        models[prior] = model
+        models[name] = model
     return models
 
 
@@ -138,7 +148,7 @@ def errors(
         [t for t in range(len(maps) - HORIZON) if episodes[t] == episodes[t + HORIZON]]
     )
     channels = maps.shape[1]
-    names = ("repeat", "actions", "poses", *models)
+    names = ("repeat", "actions", "contacts", "poses", *models)
     sums: dict[str, np.ndarray] = {name: np.zeros((HORIZON, channels)) for name in names}
     window = starts[:, None] + np.arange(HORIZON)[None, :]
     obs = {k: torch.from_numpy(run[k][starts]) for k in ("maps", "lidar")}
@@ -148,23 +158,32 @@ def errors(
     }
     last = maps[starts].astype(np.float64) / 255.0
     from_actions = maps[starts]
+    from_contacts = maps[starts]
     from_poses = maps[starts]
     for k in range(1, HORIZON + 1):
         step = starts + k - 1
         change = pose_in_frame(poses[step], poses[step + 1])
-        unpainted = warp_maps(from_actions, actions[step], config, paint=False)
-        from_actions = warp_maps(from_actions, actions[step], config)
+        swept_area = np.empty(len(starts))
+        from_actions = warp_maps(from_actions, actions[step], config, swept_area=swept_area)
         real_area = run["areas"][step]
         sums.setdefault("areas", np.zeros((HORIZON, 2)))[k - 1] += (
             real_area.sum(),
             (real_area**2).sum(),
         )
         sums.setdefault("area:warp", np.zeros(HORIZON))[k - 1] += (
-            (swept_reward(unpainted, from_actions, config) - real_area) ** 2
+            (config.area_reward(swept_area) - real_area) ** 2
         ).sum()
+        stop_at, stopped = contact_pose_change(from_contacts, actions[step], config)
+        from_contacts = warp_maps(
+            from_contacts, actions[step], config, pose_change=stop_at, swept_area=swept_area
+        )
+        warp_reward = config.area_reward(swept_area) - config.reward.collision_penalty * stopped
         from_poses = warp_maps(from_poses, actions[step], config, pose_change=change)
         real = maps[starts + k].astype(np.float64) / 255.0
         real_reward = run["rewards"][step]
+        sums.setdefault("reward:warp", np.zeros(HORIZON))[k - 1] += (
+            (warp_reward - real_reward) ** 2
+        ).sum()
         sums.setdefault("rewards", np.zeros((HORIZON, 2)))[k - 1] += (
             real_reward.sum(),
             (real_reward**2).sum(),
@@ -178,6 +197,7 @@ def errors(
         for name, guess in (
             ("repeat", last),
             ("actions", from_actions.astype(np.float64) / 255.0),
+            ("contacts", from_contacts.astype(np.float64) / 255.0),
             ("poses", from_poses.astype(np.float64) / 255.0),
             *((m, predicted[m][k - 1]["maps"].double().numpy()) for m in models),
         ):
@@ -215,9 +235,7 @@ def picture(
         moved = warp_maps(moved, actions[start + k - 1], config)
         rows["warp from actions"].append(moved.astype(np.float64) / 255.0)
     for name, model in models.items():
-        rows[f"LIM, prior {name}"] = [
-            p["maps"][0].double().numpy() for p in model.predict(obs, window)
-        ]
+        rows[f"LIM, {name}"] = [p["maps"][0].double().numpy() for p in model.predict(obs, window)]
     fig, axes = plt.subplots(len(rows), HORIZON, figsize=(1.6 * HORIZON, 1.7 * len(rows)))
     for r, (label, frames) in enumerate(rows.items()):
         for k, frame in enumerate(frames):
@@ -250,28 +268,27 @@ def warp_time(config: EnvConfig, run: dict[str, np.ndarray]) -> float:
     return 1e3 * float(np.median(times))
 
 
-def swept_reward(before: np.ndarray, after: np.ndarray, config: EnvConfig) -> NDArray[np.float64]:
-    """R_area = λ_area · A_new / (swath · v_max · dt) (§3.1.3) with A_new the rise of the
-    finest scale's coverage between two warps, unpainted and painted: the area the warp
-    says the tool newly sweeps (all of the sweep lies in the finest window here)."""
-    coverage = slice(COVERAGE, COVERAGE + 1)
-    rise = after[:, coverage].astype(np.float64) - before[:, coverage].astype(np.float64)
-    side = pixel_sides(config)[0]
-    area = np.clip(rise, 0.0, None).sum(axis=(1, 2, 3)) / 255.0 * side * side
-    robot, dt = config.robot, config.episode.dt
-    return config.reward.area_weight * area / (config.swath_width * robot.max_linear_speed * dt)
-
-
 def print_area_reward(totals: dict[str, np.ndarray], count: int) -> None:
-    """R_area predicted from the warp's swept disc against the env's, per horizon."""
+    """The reward read off the warp with no learning, against the env's, per horizon:
+    R_area of the disc painted along the actions' arcs, and that of the warp with known
+    contacts minus the collision penalty where the known obstacles stop it, against r."""
     mean, square = totals["areas"][:, 0] / count, totals["areas"][:, 1] / count
     variance = square - mean**2
-    print("\nR_area from the warp's swept disc (no learning) against the env's R_area:\n")
-    print("| k steps ahead | Var R_area | MSE | R² |")
-    print("|---|---|---|---|")
+    mean_r, square_r = totals["rewards"][:, 0] / count, totals["rewards"][:, 1] / count
+    variance_r = square_r - mean_r**2
+    print("\nthe reward read off the warp (no learning) against the env's:\n")
+    print(
+        "| k steps ahead | Var R_area | R_area from the actions' warp: MSE, R² "
+        "| Var r | r from the warp with known contacts: MSE, R² |"
+    )
+    print("|---|---|---|---|---|")
     for k in range(HORIZON):
         mse = totals["area:warp"][k] / count
-        print(f"| {k + 1} | {variance[k]:.4f} | {mse:.4f} | {1 - mse / variance[k]:.2f} |")
+        mse_r = totals["reward:warp"][k] / count
+        print(
+            f"| {k + 1} | {variance[k]:.4f} | {mse:.4f}, {1 - mse / variance[k]:.2f} "
+            f"| {variance_r[k]:.4f} | {mse_r:.4f}, {1 - mse_r / variance_r[k]:.2f} |"
+        )
 
 
 def print_rewards(totals: dict[str, np.ndarray], count: int, models: dict[str, WorldModel]) -> None:
@@ -315,7 +332,7 @@ def main() -> None:
         if seed == args.seeds[0]:
             warp_ms = warp_time(config, run)
     count = int(totals["count"])
-    names = ("repeat", "actions", "poses", *models)
+    names = ("repeat", "actions", "contacts", "poses", *models)
     mse = {name: totals[name] / count for name in names}
     print(
         f"office variants {args.seeds}, {args.steps} uniform random steps each: {count} "
@@ -324,10 +341,11 @@ def main() -> None:
     if models:
         print(
             f"LIM: {args.lim_updates} updates of 16 windows on 600 random steps of office "
-            f"variant {args.train_seed} ({trained:.0f} s for both)"
+            f"variant {args.train_seed} ({trained:.0f} s for all)"
         )
-    header = ["repeat last frame", "warp from actions", "warp to true poses"]
-    header += [f"LIM, prior {prior}" for prior in models]
+    header = ["repeat last frame", "warp from actions", "warp, known contacts"]
+    header += ["warp to true poses"]
+    header += [f"LIM, {name}" for name in models]
     print("\n| k steps ahead | " + " | ".join(header) + " |")
     print("|---|" + "---|" * len(header))
     for k in range(HORIZON):

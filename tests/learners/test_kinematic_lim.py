@@ -21,7 +21,7 @@ from lirl.runs.factory import make_agent
 from lirl.runs.training_loop import train
 from lirl.world.config import EnvConfig
 from lirl.world.curriculum import CurriculumConfig, RoomSpec, Stage
-from lirl.world.egocentric_warp import warp_maps
+from lirl.world.egocentric_warp import contact_pose_change, warp_maps
 
 CPU = torch.device("cpu")
 KINEMATIC = LIMConfig(
@@ -128,6 +128,79 @@ def test_the_kinematic_loss_is_finite_starts_below_the_plain_lims_and_one_step_l
     metrics = model.train_step(seq)
     assert all(np.isfinite(v) for v in metrics.values())
     assert loss(model)[0] < before
+
+
+def test_the_swept_reward_is_the_warps_r_area_plus_the_head_in_prediction_and_imagination(
+    office: Office,
+) -> None:
+    buffer, space, world = office
+    torch.manual_seed(5)
+    head = WorldModel(space, 2, KINEMATIC, world=world)
+    torch.manual_seed(5)
+    swept = WorldModel(space, 2, replace(KINEMATIC, reward="swept"), world=world)
+    seq = sequences(buffer)
+    obs = first(seq)
+    area = np.empty(seq.action.shape[0])
+    warp_maps(obs["maps"].numpy(), seq.action[:, 0].numpy(), world, swept_area=area)
+    area_reward = torch.from_numpy(world.area_reward(area)).float()
+    assert area_reward.max() > 0.1  # random driving sweeps new area on most steps
+    (with_head,) = head.predict(obs, seq.action[:, :1])
+    (with_sweep,) = swept.predict(obs, seq.action[:, :1])
+    torch.testing.assert_close(with_sweep["reward"], with_head["reward"] + area_reward)
+    act = seq.action[:, 0]
+    torch.manual_seed(9)
+    imagined_head = head.imagine(obs, lambda o: act, horizon=1)
+    torch.manual_seed(9)
+    imagined_sweep = swept.imagine(obs, lambda o: act, horizon=1)
+    torch.testing.assert_close(imagined_sweep.reward, imagined_head.reward + area_reward)
+
+
+def test_with_the_swept_reward_the_head_learns_the_rest_of_the_reward(office: Office) -> None:
+    """Its loss is the head's error on r − R_area(warp of the real o_t by a_t)."""
+    buffer, space, world = office
+    seq = sequences(buffer)
+    assert isinstance(seq.obs, dict)
+    model = WorldModel(space, 2, replace(KINEMATIC, reward="swept"), world=world)
+    with torch.no_grad():
+        model.nets.reward[-1].weight.zero_()  # type: ignore[operator]
+        model.nets.reward[-1].bias.zero_()  # type: ignore[operator]
+        _, parts = model.losses(seq)
+    length = seq.action.shape[1]
+    area = np.empty(seq.action.shape[0] * length)
+    maps = seq.obs["maps"][:, :length].flatten(0, 1).numpy()
+    warp_maps(maps, seq.action.flatten(0, 1).numpy(), world, swept_area=area)
+    rest = seq.reward - torch.from_numpy(world.area_reward(area)).float().view(-1, length)
+    assert parts["wm/reward"].item() == pytest.approx(0.5 * rest.pow(2).mean().item(), rel=1e-5)
+
+
+def test_with_contacts_the_warp_stops_at_known_obstacles_and_its_reward_charges_them(
+    office: Office,
+) -> None:
+    buffer, space, world = office
+    config = replace(KINEMATIC, reward="swept", contacts=True)
+    model = WorldModel(space, 2, config, world=world)
+    seq = sequences(buffer, n=16)
+    obs, act = first(seq), seq.action[:, 0]
+    warp = model.warp(obs["maps"], act)
+    assert warp is not None
+    change, stopped = contact_pose_change(obs["maps"].numpy(), act.numpy(), world)
+    area = np.empty(len(act))
+    moved = warp_maps(obs["maps"].numpy(), act.numpy(), world, pose_change=change, swept_area=area)
+    assert torch.equal(warp.maps, torch.from_numpy(moved))
+    expected = world.area_reward(area) - world.reward.collision_penalty * stopped
+    torch.testing.assert_close(warp.reward, torch.from_numpy(expected).float())
+    assert stopped.any()  # 150 random office steps run into walls
+
+
+def test_a_swept_reward_without_the_kinematic_prior_is_refused_in_one_line() -> None:
+    with pytest.raises(ValueError, match="set lim.prior='kinematic'") as error:
+        LIMConfig(reward="swept")
+    one_line_refusal(error)
+    with pytest.raises(ValueError, match="lim.reward must be head or swept"):
+        LIMConfig(prior="kinematic", reward="area")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="lim.contacts stops the kinematic warp") as error:
+        LIMConfig(contacts=True)
+    one_line_refusal(error)
 
 
 def test_the_default_prior_is_the_papers_lim_and_ignores_a_world(office: Office) -> None:

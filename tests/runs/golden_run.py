@@ -2,10 +2,12 @@
 
 Recorded before the learners and the run machinery moved (issue 17 §3) so a test can
 hold that the move changed no behaviour: the same ``episodes.csv`` (less its wall-clock
-column) and the same final weights, bit for bit. Regenerate only for a change that is
-meant to alter training, and say so in the commit:
+column) and the same final weights, bit for bit, as on one of the machines recorded in
+``golden.json`` (floating point differs between CPUs). This prints the record of this
+machine; add it there from a commit that passed (a new kind of machine), or replace every
+record for a change that is meant to alter training, and say so in the commit:
 
-    python -m tests.runs.golden_run tests/runs/golden.json
+    python -m tests.runs.golden_run
 """
 
 from __future__ import annotations
@@ -14,7 +16,6 @@ import csv
 import hashlib
 import io
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -90,16 +91,15 @@ def golden_run(agent: str, directory: Path) -> dict[str, Any]:
     }
 
 
-def main(out: Path) -> None:
+def main() -> None:
     import tempfile
 
     result = {}
     for agent in AGENTS:
         with tempfile.TemporaryDirectory() as tmp:
             result[agent] = golden_run(agent, Path(tmp))
-    out.write_text(json.dumps(result, indent=2) + "\n")
     print(json.dumps(result, indent=2))
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]))
+    main()

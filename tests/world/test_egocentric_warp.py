@@ -16,8 +16,9 @@ import pytest
 
 from lirl.world import egocentric_warp as ew
 from lirl.world import reference
-from lirl.world.config import EnvConfig, RobotConfig
+from lirl.world.config import IN_MEMORY_MAP, EnvConfig, RobotConfig
 from lirl.world.env import CoverageEnv
+from lirl.world.grid import GroundTruthMap, uniform_terrain
 from lirl.world.kernels import CHANNELS, COVERAGE, OBSTACLE
 from lirl.world.scenarios import scenario_config
 
@@ -85,6 +86,7 @@ def transitions(office: EnvConfig) -> list[dict[str, np.ndarray]]:
                     "next": nxt["maps"],
                     "action": action,
                     "change": pose_in_frame(before, np.array(info["pose"])),
+                    "new_area": info["new_area"],
                 }
             )
         if terminated or truncated:
@@ -132,6 +134,107 @@ def test_warped_coverage_matches_the_next_observation_within_interpolation_error
         # 0.31 against 0.96); the coarsest scale's 6.4 m pixels barely change in a step.
         if scale < office.observation.scales - 1:
             assert error.mean() < 0.5 * unmoved.mean(), (scale, error.mean(), unmoved.mean())
+
+
+def test_the_swept_area_is_what_the_painting_adds_and_about_the_area_the_env_covers(
+    office: EnvConfig, transitions: list[dict[str, np.ndarray]]
+) -> None:
+    maps = np.stack([step["maps"] for step in transitions])
+    actions = np.stack([step["action"] for step in transitions])
+    area = np.empty(len(transitions))
+    painted = ew.warp_maps(maps, actions, office, swept_area=area)
+    moved = ew.warp_maps(maps, actions, office, paint=False)
+    rise = painted[:, COVERAGE].astype(np.float64) - moved[:, COVERAGE]
+    side = ew.pixel_sides(office)[0]
+    np.testing.assert_allclose(area, rise.sum(axis=(1, 2)) * side * side / 255.0)
+    real = np.array([step["new_area"] for step in transitions])
+    # Measured (221 free steps): mean |swept − env| 0.0052 m² against a mean new area of
+    # 0.078 m², correlation 0.999; the env paints whole cells, the warp pixels' fractions.
+    assert np.abs(area - real).mean() < 0.2 * real.mean(), (np.abs(area - real).mean(), real.mean())
+    assert np.corrcoef(area, real)[0, 1] > 0.9
+    none = np.full(len(transitions), np.nan)
+    ew.warp_maps(maps, actions, office, paint=False, swept_area=none)
+    assert (none == 0.0).all()
+
+
+@pytest.fixture(scope="module")
+def every_step(office: EnvConfig) -> dict[str, np.ndarray]:
+    """300 steps of random office driving, collisions kept: maps, actions, true pose
+    changes, whether the world stopped the robot, and the env's pixel_cells."""
+    env = CoverageEnv(office)
+    obs, info = env.reset(seed=2)
+    rng = np.random.default_rng(2)
+    rows: dict[str, list[np.ndarray]] = {"maps": [], "action": [], "change": [], "hit": []}
+    for _ in range(STEPS):
+        action = rng.uniform(-1, 1, 2).astype(np.float32)
+        before = np.array(info["pose"])
+        nxt, _, terminated, truncated, info = env.step(action)
+        rows["maps"].append(obs["maps"])
+        rows["action"].append(action)
+        rows["change"].append(pose_in_frame(before, np.array(info["pose"])))
+        rows["hit"].append(np.array(info["collided"]))
+        obs = nxt
+        if terminated or truncated:
+            obs, info = env.reset()
+    return {k: np.stack(v) for k, v in rows.items()}
+
+
+def test_the_known_obstacles_stop_the_robot_where_the_world_does(
+    office: EnvConfig, every_step: dict[str, np.ndarray]
+) -> None:
+    maps, actions, true, hit = (every_step[k] for k in ("maps", "action", "change", "hit"))
+    change, stopped = ew.contact_pose_change(maps, actions, office)
+    free = np.stack(ew.predicted_pose_change(actions, office), axis=1)
+    # Measured (seed 2, 300 steps): the world stopped the robot on 26, the known obstacles
+    # on 24 of those and on 15 others (a wall the resampled window blurs into the margin;
+    # there the predicted stop lies 0.011 m from the true pose on average); on the 26, the
+    # predicted pose is 0.042 m from the true one, the collision-blind one 0.56 m.
+    assert hit.sum() > 20
+    assert (stopped & hit).sum() >= 0.85 * hit.sum()
+    assert (stopped & ~hit).sum() <= 0.75 * hit.sum()
+    np.testing.assert_allclose(change[~stopped], free[~stopped], atol=1e-9)
+    error = np.abs(change - true)[:, :2].sum(axis=1)
+    blind = np.abs(free - true)[:, :2].sum(axis=1)
+    assert error[hit].mean() < 0.2 * blind[hit].mean(), (error[hit].mean(), blind[hit].mean())
+    np.testing.assert_allclose(change[:, 2], true[:, 2], atol=1e-9)  # a wall never stops a turn
+
+
+def open_field_explorer() -> tuple[CoverageEnv, EnvConfig]:
+    """The outdoor robot (exploration: it covers what it sees within 5 m) on an empty
+    40 m field, started in its middle, so that nothing hides any cell from the sensor."""
+    outdoor = scenario_config("outdoor")
+    field = GroundTruthMap(np.zeros((160, 160), dtype=bool), 0.25, uniform_terrain((160, 160)))
+    config = dataclasses.replace(outdoor, scenario=IN_MEMORY_MAP, start_pose=(20.0, 20.0, 0.3))
+    return CoverageEnv(config, ground_truth=field), config
+
+
+def test_in_the_exploration_mode_the_warp_paints_the_sensing_disc_at_the_next_pose() -> None:
+    env, config = open_field_explorer()
+    obs, info = env.reset(seed=0)
+    rng = np.random.default_rng(1)
+    errors, unpainted_errors, swept, real_area = [], [], [], []
+    for _ in range(12):  # at most 12 × 1.5 m from the middle: the disc stays on the field
+        action = rng.uniform(-1, 1, 2).astype(np.float32)
+        nxt, _, _, _, info = env.step(action)
+        real = nxt["maps"][COVERAGE].astype(np.int16)
+        cells, area = env.world.pixel_cells, np.empty(1)
+        warped = ew.warp_maps(obs["maps"], action, config, cells=cells, swept_area=area)
+        moved = ew.warp_maps(obs["maps"], action, config, cells=cells, paint=False)
+        errors.append(np.abs(warped[COVERAGE].astype(np.int16) - real).mean())
+        unpainted_errors.append(np.abs(moved[COVERAGE].astype(np.int16) - real).mean())
+        swept.append(area[0])
+        real_area.append(info["new_area"])
+        obs = nxt
+    # Measured: mean |warp − env| 1.67 units of 255 at the finest scale (0.25 m pixels),
+    # 6.64 unpainted, and 6.64 too with the tool's 0.5 m disc painted, as before the
+    # sensing disc: the sensor had covered it already.
+    assert np.mean(errors) < 0.4 * np.mean(unpainted_errors), (errors, unpainted_errors)
+    # The 5 m disc is wider than the finest window (8 m): its area is read from every scale.
+    # Measured: correlation 0.98 with the env's new area, mean error 0.89 m² on a mean 2.91
+    # (the coarse scales' blur paints a little where the env adds nothing).
+    swept_area, new_area = np.array(swept), np.array(real_area)
+    assert np.corrcoef(swept_area, new_area)[0, 1] > 0.9
+    assert np.abs(swept_area - new_area).mean() < 0.4 * new_area.mean()
 
 
 def test_warp_to_the_true_pose_equals_the_warp_from_actions_on_free_steps(

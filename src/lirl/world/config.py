@@ -346,6 +346,13 @@ class EnvConfig:
             return 2.0 * self.robot.tool_radius
         return 2.0 * self.coverage.sensing_range
 
+    def area_reward(self, new_area: Any) -> Any:
+        """R_area of §3.1.3 for ``new_area`` m² newly covered in one step (a float or an
+        array): λ_area · A_new / (swath · v_max · Δt), so a straight pass into unknown
+        area earns λ_area per step."""
+        speed, dt = self.robot.max_linear_speed, self.episode.dt
+        return self.reward.area_weight * new_area / (self.swath_width * speed * dt)
+
     def ideal_time(self, area: float) -> float:
         """Seconds to cover ``area`` m² at full speed without overlap: area ÷ (swath · v_max).
 

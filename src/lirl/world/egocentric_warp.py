@@ -32,7 +32,12 @@ from numpy.typing import ArrayLike, NDArray
 from lirl.world import kernels
 from lirl.world.config import IN_MEMORY_MAP, EnvConfig
 from lirl.world.scenarios import SCENARIOS
-from lirl.world.state import cells_per_pixel_for
+from lirl.world.state import (
+    cells_per_pixel_for,
+    collision_margin,
+    coverage_reach,
+    feasible_centres,
+)
 
 SUPERSAMPLE = 4
 """Sub-samples per pixel side with which the swept disc's coverage fraction is measured."""
@@ -116,6 +121,46 @@ def predicted_pose_change(action: ArrayLike, config: EnvConfig) -> tuple[Any, An
     if np.ndim(v) == 0:
         return float(dx), float(dy), float(turn)
     return dx, dy, turn
+
+
+def contact_pose_change(
+    maps: NDArray[np.uint8], action: ArrayLike, config: EnvConfig, *, cells: int | None = None
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """(dx, dy, dθ) per sample (B, 3) where the world would move the robot if the obstacles
+    it knows were all there are, and whether they stop it (B,).
+
+    The finest scale's obstacle channel (pixels at least half obstacle) is the map, on a
+    crop around the robot that one step cannot leave; on it the world's own feasibility
+    (:func:`lirl.world.state.feasible_centres`: the disc clear of every obstacle pixel)
+    and motion (:func:`kernels.sweep_motion`: sub-steps, a stop at the last feasible one,
+    the turn in full). Obstacles the lidar has not seen, and terrain, are unknown to it;
+    on free ground it is :func:`predicted_pose_change`. ``maps`` and ``action`` are a
+    batch (B, scales·3, size, size) and (B, 2); ``cells`` as for :func:`warp_maps`.
+    """
+    maps = np.asarray(maps)
+    actions = np.asarray(action, dtype=np.float64).reshape(-1, 2)
+    if maps.ndim != 4 or maps.shape[0] != actions.shape[0]:
+        raise ValueError(f"maps (B, C, H, W) and actions (B, 2) must match, got {maps.shape}")
+    side = pixel_sides(config, cells)[0]
+    robot, dt = config.robot, config.episode.dt
+    v, w = _speeds(actions, config)
+    size = maps.shape[-1]
+    reach = robot.max_linear_speed * dt + robot.radius + collision_margin(side) + side
+    lo = max(0, size // 2 - (int(math.ceil(reach / side)) + 1))
+    crop = maps[:, kernels.OBSTACLE, lo : size - lo, lo : size - lo] >= 128
+    start = (0.5 * (size - 1) - lo + 0.5) * side  # the robot's centre in the crop's metres
+    terrain = np.ones(crop.shape[1:], dtype=np.float32)
+    track = np.empty((int(math.ceil(robot.max_linear_speed * dt / (0.5 * side))) + 2, 2))
+    change = np.empty((actions.shape[0], 3))
+    collided = np.zeros(actions.shape[0], dtype=bool)
+    for b in range(actions.shape[0]):
+        feasible = feasible_centres(crop[b], side, robot.radius)
+        pose = np.array([start, start, 0.0])
+        _, collided[b], _ = kernels.sweep_motion(
+            pose, float(v[b]), float(w[b]), dt, feasible, terrain, side, track
+        )
+        change[b] = (pose[0] - start, pose[1] - start, pose[2])
+    return change, collided
 
 
 def _sweep(
@@ -315,6 +360,7 @@ def warp_maps(
     cells: int | None = None,
     paint: bool = True,
     supersample: int = SUPERSAMPLE,
+    swept_area: NDArray[np.float64] | None = None,
 ) -> NDArray[np.uint8]:
     """o_t's maps moved into the frame of the next pose, with the tool's sweep painted in.
 
@@ -326,9 +372,14 @@ def warp_maps(
     fractions padded with the next coarser scale so that pixels moving in at the window's
     edge come from it. Then the disc the tool sweeps along the step is painted into
     every scale's coverage channel (``paint=False`` leaves the resampled maps only): each
-    pixel at least the fraction of it the disc covers. Obstacles and frontiers are moved
-    only; nothing here knows what the lidar will see. ``cells`` is the world's
+    pixel at least the fraction of it the disc covers. In the exploration mode, which
+    covers what the sensor sees from the pose it reaches, that is the sensing disc around
+    the next pose instead (occlusion is not modelled: nothing here knows the walls the
+    lidar has not seen). Obstacles and frontiers are moved only. ``cells`` is the world's
     ``pixel_cells`` where the config alone does not fix it (:func:`cells_per_pixel`).
+    ``swept_area`` (B,), if given, receives each sample's area in m² that the painting
+    newly covers (:func:`_newly_covered`): what the world's R_area counts
+    (:meth:`EnvConfig.area_reward` turns it into reward).
     """
     obs = config.observation
     size, factor, scales = obs.size, obs.scale_factor, obs.scales
@@ -370,12 +421,64 @@ def warp_maps(
             pose = np.array([centre + change[b, 0], centre + change[b, 1], change[b, 2]])
             kernels.sample_egocentric((level[b],), pose, side, 1, 1, size, out[b, channels])
     if paint:
-        length, curvature = _sweep(actions, config, given)
-        turn = change[:, 2]
-        sweeps = np.column_stack([change[:, :2], np.cos(turn), np.sin(turn), length, curvature])
-        # Every point of the arc lies within its length of its end, the robot at t+1.
-        tool = config.robot.tool_radius
-        reaches = np.maximum(np.abs(length), np.hypot(change[:, 0], change[:, 1])) + tool
+        unpainted = out[:, COVERAGE_CHANNELS].copy() if swept_area is not None else None
+        sweeps, reaches, tool = _painted_regions(actions, change, given, config)
         for scale, side in enumerate(sides):
             _paint_sweep(out, scale, side, sweeps, reaches, tool, supersample)
+        if unpainted is not None:
+            assert swept_area is not None
+            swept_area[:] = _newly_covered(unpainted, out[:, COVERAGE_CHANNELS], sides, factor)
+    elif swept_area is not None:
+        swept_area[:] = 0.0
     return out[0] if single else out
+
+
+COVERAGE_CHANNELS = slice(kernels.COVERAGE, None, kernels.CHANNELS)
+"""Every scale's coverage channel of a batch of maps (B, scales·3, size, size)."""
+
+
+def _newly_covered(
+    before: NDArray[np.uint8], after: NDArray[np.uint8], sides: tuple[float, ...], factor: int
+) -> NDArray[np.float64]:
+    """m² each sample's coverage (B, scales, size, size) rose by, read from the finest
+    scale that holds each place: the finest window whole, then of every coarser scale the
+    ring outside the finer window (its central size/factor pixels), so that a disc larger
+    than the finest window (exploration's sensing disc) is counted whole, at the coarser
+    resolution where it lies."""
+    size = before.shape[-1]
+    inner = size // factor
+    lo = (size - inner) // 2
+    rise = after.astype(np.int32) - before  # painting only raises
+    total = np.zeros(rise.shape[0])
+    for scale, side in enumerate(sides):
+        pixels = rise[:, scale].sum(axis=(1, 2))
+        if scale > 0:  # the finer window's part was counted at the finer scale
+            pixels = pixels - rise[:, scale, lo : lo + inner, lo : lo + inner].sum(axis=(1, 2))
+        total += pixels * (side * side / 255.0)
+    return total
+
+
+def _painted_regions(
+    actions: NDArray[np.float64],
+    change: NDArray[np.float64],
+    given: NDArray[np.float64] | None,
+    config: EnvConfig,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+    """What :func:`_paint_sweep` paints per sample: the arcs (B, 6), their reach from the
+    robot at t+1 (B,) and the disc's radius.
+
+    Mowing covers the tool's disc along the whole arc; exploration covers the sensing
+    disc around the pose reached (:func:`lirl.world.state.coverage_reach`), an arc of
+    no length at t+1's own origin.
+    """
+    radius, at_end_only = coverage_reach(config)
+    count = actions.shape[0]
+    if at_end_only:
+        sweeps = np.tile(np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]), (count, 1))
+        return sweeps, np.full(count, radius), radius
+    length, curvature = _sweep(actions, config, given)
+    turn = change[:, 2]
+    sweeps = np.column_stack([change[:, :2], np.cos(turn), np.sin(turn), length, curvature])
+    # Every point of the arc lies within its length of its end, the robot at t+1.
+    reaches = np.maximum(np.abs(length), np.hypot(change[:, 0], change[:, 1])) + radius
+    return sweeps, reaches, radius

@@ -126,7 +126,7 @@ class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
         self.path.append((world.pose[0], world.pose[1]))
         new_area = outcome.new_cells * world.cell_area
         # §3.1.3: R_area = λ_area·A_new / (2 r v_max Δt); R_TV = −λ_TV·ΔTV / (2 v_max Δt).
-        r_area = reward.area_weight * new_area / (world.swath_width * robot.max_linear_speed * dt)
+        r_area = self.config.area_reward(new_area)
         r_tv = (
             -reward.tv_weight
             * outcome.tv_delta

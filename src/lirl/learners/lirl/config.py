@@ -101,7 +101,13 @@ class LIMConfig:
     paper's LIM (the maps from z_{t+1} alone); ``"kinematic"`` (ours, issue 21) starts
     from o_t's maps moved by a_t (:func:`lirl.world.egocentric_warp.warp_maps`) and
     learns only the residual (:func:`lirl.learners.lirl.lim_world_model.residual_logits`);
-    it needs the run's coverage world, which the warp reads.
+    it needs the run's coverage world, which the warp reads. ``reward = "swept"`` makes
+    the imagined reward R_area of the area the warp paints
+    (:meth:`lirl.world.config.EnvConfig.area_reward`) plus the reward head, which then
+    learns only the rest of r (the head alone predicts little of it: docs/benchmarks.md).
+    ``contacts`` stops the warp where the obstacles the robot knows would stop it
+    (:func:`lirl.world.egocentric_warp.contact_pose_change`), and makes the swept reward
+    charge the world's collision penalty there.
     """
 
     # Paper §3.3.
@@ -133,6 +139,14 @@ class LIMConfig:
     # What o_{t+1}'s maps are predicted from (issue 21): z_{t+1} alone (the paper), or
     # the kinematic warp of o_t by a_t plus a learned residual.
     prior: Literal["none", "kinematic"] = "none"
+    # What the imagined reward is (issue 21 §2): the reward head alone (the paper's LIM
+    # is silent; ours), or R_area read off the warp's painted disc plus the head as a
+    # residual (collisions, R_TV, what the disc misses); "swept" needs the kinematic prior.
+    reward: Literal["head", "swept"] = "head"
+    # Whether the warp stops the robot where the obstacles it knows would (ours): the
+    # world's own motion on the finest obstacle channel; with reward "swept" such a
+    # predicted collision also costs the world's collision penalty. Needs the prior.
+    contacts: bool = False
 
     def __post_init__(self) -> None:
         for name in (
@@ -166,6 +180,22 @@ class LIMConfig:
         _require(
             self.prior in ("none", "kinematic"),
             f"lim.prior must be none or kinematic, got {self.prior!r}",
+        )
+        _require(
+            self.reward in ("head", "swept"),
+            f"lim.reward must be head or swept, got {self.reward!r}",
+        )
+        _require(
+            self.reward == "head" or self.prior == "kinematic",
+            "lim.reward='swept' reads R_area off the kinematic warp: set lim.prior='kinematic'",
+        )
+        _require(
+            isinstance(self.contacts, bool),
+            f"lim.contacts must be true or false: {self.contacts!r}",
+        )
+        _require(
+            not self.contacts or self.prior == "kinematic",
+            "lim.contacts stops the kinematic warp at known obstacles: set lim.prior='kinematic'",
         )
 
     def encoder_config(self) -> EncoderConfig:

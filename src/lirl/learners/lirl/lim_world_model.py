@@ -17,7 +17,11 @@ With ``lim.prior = "kinematic"`` (ours, issue 21 §1) the maps of o_{t+1} are pr
 from o_t's maps moved by a_t (:func:`lirl.world.egocentric_warp.warp_maps`, which needs
 the run's :class:`~lirl.world.config.EnvConfig`, ``world=``) and the decoder gives only
 the residual logits on top (:func:`residual_logits`); its last deconvolution starts at
-zero, so an untrained model predicts the warp itself. The warp reads the previous
+zero, so an untrained model predicts the warp itself. With ``lim.reward = "swept"`` too,
+every predicted reward is R_area of the area the warp paints plus the reward head, which
+is trained on the rest (r minus that R_area of the real o_t and a_t); ``lim.contacts``
+stops the warp where the obstacles in o_t stop the robot, and charges the collision
+penalty there in that reward. The warp reads the previous
 observation: the real o_t in :meth:`WorldModel.losses` (teacher forcing), the previous
 prediction, quantised to uint8 as the buffer holds it, in :meth:`WorldModel.predict`
 and :meth:`WorldModel.imagine`. o_0's maps, with no predecessor, are not reconstructed
@@ -50,7 +54,7 @@ Interface the agents use (LIRL and ``mb-i``):
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -65,7 +69,7 @@ from lirl.learners.networks import mlp
 from lirl.learners.observation_encoder import MapLidarEncoder, Observation, make_encoder
 from lirl.learners.replay import Batch, SequenceBatch
 from lirl.world.config import EnvConfig
-from lirl.world.egocentric_warp import cells_per_pixel, warp_maps
+from lirl.world.egocentric_warp import cells_per_pixel, contact_pose_change, warp_maps
 
 IMAGINED = -1  # env_index and slot of an imagined transition: it lives in no replay slot
 Policy = Callable[[Observation], torch.Tensor]  # observations → actions in [−1, 1]
@@ -74,6 +78,16 @@ Restart = Callable[[int], tuple[dict[str, torch.Tensor], torch.Tensor]]
 PRIOR_EPSILON = 1e-3
 """ε of :func:`residual_logits`: the warp's fractions are clipped to [ε, 1 − ε] before the
 logit. Below half a uint8 step (1/510), so a zero residual gives back every warped byte."""
+
+
+class Warp(NamedTuple):
+    """The kinematic prior of a step: o_t's maps moved by a_t (uint8), and its reward:
+    R_area of the area its painting newly covers
+    (:meth:`lirl.world.config.EnvConfig.area_reward`), minus the collision penalty where
+    ``lim.contacts`` found the known obstacles stop the robot."""
+
+    maps: torch.Tensor
+    reward: torch.Tensor
 
 
 def residual_logits(moved: torch.Tensor, residual: torch.Tensor) -> torch.Tensor:
@@ -249,15 +263,36 @@ class WorldModel:
             logits["maps"] = residual_logits(moved, logits["maps"])
         return {k: torch.sigmoid(v) for k, v in logits.items()}
 
-    def warp(self, maps: torch.Tensor, action: torch.Tensor) -> torch.Tensor | None:
+    def warp(self, maps: torch.Tensor, action: torch.Tensor) -> Warp | None:
         """The kinematic prior of the next maps: uint8 ``maps`` (N, C, H, W) moved by
-        ``action`` (N, 2), on the maps' device; None without the prior."""
-        if self.world is None:
+        ``action`` (N, 2), and the R_area of what it paints, on the maps' device; None
+        without the prior."""
+        world = self.world
+        if world is None:
             return None
+        observed, actions = maps.cpu().numpy(), action.detach().cpu().numpy()
+        change, collided = None, None
+        if self.config.contacts:
+            change, collided = contact_pose_change(observed, actions, world, cells=self.cells)
+        area = np.empty(maps.shape[0])
         moved = warp_maps(
-            maps.cpu().numpy(), action.detach().cpu().numpy(), self.world, cells=self.cells
+            observed, actions, world, cells=self.cells, pose_change=change, swept_area=area
         )
-        return torch.from_numpy(moved).to(maps.device)
+        reward = world.area_reward(area)
+        if collided is not None:
+            reward = reward - world.reward.collision_penalty * collided
+        return Warp(
+            torch.from_numpy(moved).to(maps.device),
+            torch.from_numpy(reward).float().to(maps.device),
+        )
+
+    def reward(self, head: torch.Tensor, warp: Warp | None) -> torch.Tensor:
+        """The predicted reward of a step: the head's, plus the warp's where
+        ``lim.reward = "swept"``."""
+        if self.config.reward == "swept":
+            assert warp is not None  # the config requires the kinematic prior
+            return head + warp.reward
+        return head
 
     @staticmethod
     def to_observation(mean: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
@@ -292,13 +327,16 @@ class WorldModel:
             rewards.append(r)
             done_logits.append(d)
         logits = self.nets.decoder(z_flat)
-        if self.world is None:
+        # The warp of every real o_t by a_t (t < L), the prior of o_{t+1}.
+        warp = self.warp(seq.obs["maps"][:, :length].flatten(0, 1), seq.action.flatten(0, 1))
+        if warp is None:
             recon = sum(_bernoulli_nll(logits[k], _unit(k, flat[k])) for k in logits)
         else:  # o_1..o_L's maps: the residual on the warp of the real o_{t−1} by a_{t−1}
-            recon = self._kinematic_reconstruction(logits, flat, seq)
+            recon = self._kinematic_reconstruction(logits, flat, seq, warp.maps)
         assert isinstance(recon, torch.Tensor)
         kl = torch.stack(kls, dim=1).mean()
-        reward_loss = 0.5 * (torch.stack(rewards, dim=1) - seq.reward).pow(2).mean()
+        predicted = self.reward(torch.stack(rewards, dim=1).flatten(), warp).view(batch, length)
+        reward_loss = 0.5 * (predicted - seq.reward).pow(2).mean()
         done_loss = F.binary_cross_entropy_with_logits(
             torch.stack(done_logits, dim=1), seq.terminated
         )
@@ -313,7 +351,11 @@ class WorldModel:
         return neg_elbo + reward_loss + done_loss, parts
 
     def _kinematic_reconstruction(
-        self, logits: dict[str, torch.Tensor], flat: dict[str, torch.Tensor], seq: SequenceBatch
+        self,
+        logits: dict[str, torch.Tensor],
+        flat: dict[str, torch.Tensor],
+        seq: SequenceBatch,
+        moved: torch.Tensor,
     ) -> torch.Tensor:
         """−log p(o_t | z_t) per observation (B·(L+1),) under the kinematic prior.
 
@@ -328,8 +370,6 @@ class WorldModel:
         assert isinstance(seq.obs, dict)
         batch, length = seq.action.shape[:2]
         maps = seq.obs["maps"]
-        moved = self.warp(maps[:, :length].flatten(0, 1), seq.action.flatten(0, 1))
-        assert moved is not None
         decoded = logits["maps"].unflatten(0, (batch, length + 1))[:, 1:].flatten(0, 1)
         composed = residual_logits(moved, decoded)
         per_map = _bernoulli_nll(composed, _unit("maps", maps[:, 1:].flatten(0, 1)))
@@ -360,7 +400,7 @@ class WorldModel:
     @torch.no_grad()
     def predict(self, obs: Observation, actions: torch.Tensor) -> list[dict[str, torch.Tensor]]:
         """Open-loop E[o_1..o_L] from o_0 and a_0..a_{L−1} (B, L, A), through the means,
-        each step's dict with the reward head's r_t under ``"reward"`` (B,).
+        each step's dict with the predicted r_t under ``"reward"`` (B,).
 
         What the figures score against repeat-the-last-frame: no posterior after o_0.
         With the kinematic prior each step's maps are the residual on the warp of the
@@ -372,12 +412,12 @@ class WorldModel:
         maps = obs["maps"]
         out = []
         for t in range(actions.shape[1]):
-            moved = self.warp(maps, actions[:, t])
+            warp = self.warp(maps, actions[:, t])
             h, prior = self.transition(z, actions[:, t], h)
             z = prior.mean
-            decoded = self.decode(z, moved)
+            decoded = self.decode(z, None if warp is None else warp.maps)
             maps = self.to_observation(decoded)["maps"]
-            out.append({**decoded, "reward": self.heads(h, z)[0]})
+            out.append({**decoded, "reward": self.reward(self.heads(h, z)[0], warp)})
         return out
 
     @torch.no_grad()
@@ -405,11 +445,12 @@ class WorldModel:
         steps: dict[str, list[Any]] = {k: [] for k in ("obs", "a", "r", "next", "done", "keep")}
         for step in range(horizon):
             action = policy(current)
-            moved = self.warp(current["maps"], action)
+            warp = self.warp(current["maps"], action)
             h, prior = self.transition(z, action, h)
             z = prior.sample()
-            reward, done_logit = self.heads(h, z)
-            nxt = self.to_observation(self.decode(z, moved))
+            head, done_logit = self.heads(h, z)
+            reward = self.reward(head, warp)
+            nxt = self.to_observation(self.decode(z, None if warp is None else warp.maps))
             done = done_logit > 0
             for key, value in zip(steps, (current, action, reward, nxt, done, alive), strict=True):
                 steps[key].append(value)
