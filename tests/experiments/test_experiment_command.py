@@ -82,6 +82,7 @@ def test_smoke_suite_is_killed_resumed_and_reported(tmp_path: Path) -> None:
         "ba-star",
         "no-maer",
         "lirl-kinematic",
+        "lirl-kinematic-reward",
     )
     for agent in agents:
         assert f"| {agent} |" in text
