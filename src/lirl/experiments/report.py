@@ -169,7 +169,6 @@ def _verdict(report: Report, claim: dict[str, Any], outcome: str, reason: str) -
 
 
 def _table2(report: Report, part: Experiment) -> None:
-    trials = report.trials
     report.add("## Table 2: every agent on Map1–3", "")
     report.add(
         "Mean ± 95 % interval over seeds × evaluation episodes (n per cell: "
@@ -177,13 +176,23 @@ def _table2(report: Report, part: Experiment) -> None:
         "its text gives one.",
         "",
     )
+    _metric_rows(report, part, part.worlds)
+    for claim in part.claims:
+        if claim["kind"] == "best":
+            _claim_best(report, part, claim)
+        elif claim["kind"] == "less":
+            _claim_less(report, part, claim)
+
+
+def _metric_rows(report: Report, part: Experiment, worlds: Iterable[str]) -> None:
+    """One row per world, agent and action mode: each metric's pooled mean ± interval, the
+    paper's figure in brackets where it gives one (not for sampled actions)."""
     header = "| map | agent | actions | " + " | ".join(m[0] for m in METRICS.values()) + " |"
     report.add(header, "|" + "---|" * (3 + len(METRICS)))
-    agents = [*part.variants, *part.planners]
-    for world in part.worlds:
-        for agent in agents:
+    for world in worlds:
+        for agent in [*part.variants, *part.planners]:
             for key in ("mean", "sampled") if agent in part.variants else ("planner",):
-                episodes = trials.pooled(agent, world, key)
+                episodes = report.trials.pooled(agent, world, key)
                 if not episodes:
                     continue
                 cells = []
@@ -198,11 +207,6 @@ def _table2(report: Report, part: Experiment) -> None:
                     f"| {WORLD_NAMES[world]} | {agent} | {MODES[key]} | " + " | ".join(cells) + " |"
                 )
     report.add("")
-    for claim in part.claims:
-        if claim["kind"] == "best":
-            _claim_best(report, part, claim)
-        elif claim["kind"] == "less":
-            _claim_less(report, part, claim)
 
 
 def _claim_best(report: Report, part: Experiment, claim: dict[str, Any]) -> None:
@@ -311,6 +315,13 @@ def _fig4(report: Report, part: Experiment) -> None:
         shown = ", ".join("not reached" if f is None else str(int(f)) for f in firsts)
         report.add(f"| {variant} | {shown} | {paper} |")
     report.add("")
+    report.add(
+        "Evaluated after training, every agent at the same env steps (the scale's budget), "
+        "under the evaluation protocol (mean ± 95 % interval over seeds × episodes); the "
+        "wall-clock each took is in the throughput table below.",
+        "",
+    )
+    _metric_rows(report, part, [world])
     for claim in part.claims:
         mine, theirs = reached.get(claim["agent"], []), reached.get(claim["against"], [])
         if not mine or not theirs:
