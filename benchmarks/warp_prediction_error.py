@@ -244,7 +244,7 @@ def picture(
             ax.set_xticks([])
             ax.set_yticks([])
             if k == 0:
-                ax.set_ylabel(label, fontsize=7)
+                ax.set_ylabel(label.replace(", ", ",\n"), fontsize=7)
             if r == 0:
                 ax.set_title(f"t+{k + 1}", fontsize=8)
     fig.suptitle(

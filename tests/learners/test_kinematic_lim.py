@@ -203,6 +203,14 @@ def test_a_swept_reward_without_the_kinematic_prior_is_refused_in_one_line() -> 
     one_line_refusal(error)
 
 
+def test_a_gate_without_a_world_is_refused_in_one_line(office: Office) -> None:
+    _, space, _ = office
+    with pytest.raises(ValueError, match="lim.gate compares the model with the kinematic warp"):
+        WorldModel(space, 2, replace(KINEMATIC, prior="none", gate=True))
+    with pytest.raises(ValueError, match="lim.gate must be true or false"):
+        LIMConfig(gate="yes")  # type: ignore[arg-type]
+
+
 def test_the_default_prior_is_the_papers_lim_and_ignores_a_world(office: Office) -> None:
     buffer, space, world = office
     assert LIMConfig().prior == "none"
@@ -262,6 +270,42 @@ def test_lirl_with_the_kinematic_prior_trains_end_to_end_on_a_walled_room(tmp_pa
     assert run.agent.world_model_metrics and all(
         np.isfinite(v) for v in run.agent.world_model_metrics.values()
     )
+
+
+def test_the_gate_scores_the_model_against_the_warp_before_each_step(office: Office) -> None:
+    buffer, space, world = office
+    model = WorldModel(space, 2, replace(KINEMATIC, prior="none", gate=True), world=world)
+    assert not model.imagining  # no score yet
+    seq = sequences(buffer)
+    metrics = model.train_step(seq)
+    assert model.one_step_errors is not None
+    mine, warp = model.one_step_errors
+    assert metrics["wm/one_step_error"] == pytest.approx(mine)
+    # An untrained plain LIM decodes ≈ 0.5 everywhere; the warp is most of the next frame.
+    assert mine > 10 * warp > 0
+    assert not model.imagining and metrics["wm/imagining"] == 0.0
+    model.train_step(sequences(buffer, seed=1))
+    assert model.one_step_errors[1] != warp  # a running mean over the steps
+    restored = WorldModel(space, 2, replace(KINEMATIC, prior="none", gate=True), world=world)
+    restored.load_state_dict(model.state_dict())
+    assert restored.one_step_errors == model.one_step_errors
+    model.one_step_errors = (0.001, 0.002)
+    assert model.imagining
+
+
+def test_a_gated_run_draws_no_imagined_row_while_its_model_trails_the_warp(
+    tmp_path: Path,
+) -> None:
+    """A plain LIM after a hundred steps is far from the warp: the gate keeps every batch real."""
+    world = walled_room(tmp_path)
+    base = kinematic_run(world)
+    assert base.lim is not None
+    run = train(replace(base, lim=replace(base.lim, prior="none", gate=True)), tmp_path / "run")
+    model, imagination = run.agent.world_model, run.agent.imagination
+    assert model is not None and imagination is not None and model.updates >= 50
+    assert model.one_step_errors is not None and not model.imagining
+    assert imagination.pool is None  # never rolled out
+    assert run.agent.world_model_metrics["wm/imagining"] == 0.0
 
 
 def one_line_refusal(error: pytest.ExceptionInfo[ValueError]) -> str:

@@ -80,6 +80,22 @@ def test_set_reaches_every_section_and_the_world(tmp_path: Path) -> None:
     assert config.env_kwargs["config"]["robot"]["radius"] == 0.15
 
 
+def test_settings_that_need_each_other_apply_in_either_order(tmp_path: Path) -> None:
+    base = ["train", "--agent", "lirl", "--map", str(room(tmp_path)), "--meters-per-pixel", "0.1"]
+    needs = ["--set", "lim.contacts=true", "--set", "lim.reward=swept"]
+    for argv in ([*base, *needs, "--set", "lim.prior=kinematic"],
+                 [*base, "--set", "lim.prior=kinematic", *needs]):  # fmt: skip
+        config = new_config(build_parser().parse_args(argv))
+        assert config.lim is not None
+        assert (config.lim.prior, config.lim.contacts, config.lim.reward) == (
+            "kinematic",
+            True,
+            "swept",
+        )
+    with pytest.raises(ValueError, match="set lim.prior='kinematic'"):
+        new_config(build_parser().parse_args([*base, *needs]))
+
+
 @pytest.mark.parametrize(
     ("setting", "message"),
     [

@@ -216,13 +216,29 @@ def write_run_config(config: RunConfig) -> str:
 
 
 def apply_settings(config: RunConfig, settings: Sequence[str]) -> RunConfig:
-    """``config`` with each ``PATH=VALUE`` set (``--set``), in order."""
+    """``config`` with each ``PATH=VALUE`` set (``--set``), in order, except that a setting
+    the config refuses as it stands is tried again after the others: one key may need
+    another (``lim.contacts=true`` needs ``lim.prior=kinematic``) in whichever order they
+    were typed. A setting refused after every other is the error."""
+    pending = []
     for text in settings:
         path, sep, value = text.partition("=")
         path = path.strip()
         if not sep or not path:
             raise ValueError(f"--set expects PATH=VALUE (e.g. sac.gamma=0.98), got {text!r}")
-        config = set_path(config, path, value.strip())
+        pending.append((path, value.strip()))
+    while pending:
+        refused: list[tuple[str, str]] = []
+        first_error: ValueError | None = None
+        for path, value in pending:
+            try:
+                config = set_path(config, path, value)
+            except ValueError as error:
+                refused.append((path, value))
+                first_error = first_error or error
+        if first_error is not None and len(refused) == len(pending):
+            raise first_error
+        pending = refused
     return config
 
 

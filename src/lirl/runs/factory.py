@@ -123,7 +123,8 @@ def _lirl(
 ) -> LIRL:
     """The ``lirl`` or ``mb-i`` agent of a run config (mb-i: SAC + LIM only, §4.2).
 
-    ``lim.prior = "kinematic"`` warps the maps by the robot's motion in the run's coverage
+    ``lim.prior = "kinematic"`` (and ``lim.gate``, whose reference is the same warp) warps
+    the maps by the robot's motion in the run's coverage
     world, read off one env of ``env_id`` (as :func:`run_world`); a run without one, or
     with a curriculum whose maps would change the pixel size (unless
     ``world.observation.cells_per_pixel`` fixes it), is refused in one line.
@@ -131,17 +132,18 @@ def _lirl(
     world_model = None
     if config.lirl.lim:
         lim = config.lim or LIMConfig()
-        if lim.prior == "none":
+        if lim.prior == "none" and not lim.gate:
             world_model = WorldModel(observation_space, action_dim, lim, device)
         else:
+            what = "lim.prior='kinematic'" if lim.prior == "kinematic" else "lim.gate"
             world = run_world(
                 config,
-                refusal="lim.prior='kinematic' warps the maps by the robot's motion in a lirl "
+                refusal=f"{what} warps the maps by the robot's motion in a lirl "
                 f"coverage world; {config.env_id!r} has none it can read",
             )
             if config.curriculum is not None and world.observation.cells_per_pixel is None:
                 raise ValueError(
-                    "lim.prior='kinematic' with a curriculum needs "
+                    f"{what} with a curriculum needs "
                     "world.observation.cells_per_pixel set: its maps would change the "
                     "pixel size the warp moves by"
                 )

@@ -216,6 +216,8 @@ class LirlSampler:
     def sample(self, buffer: ReplayBuffer, batch_size: int, device: torch.device) -> Batch:
         agent, imagination = self.agent, self.agent.imagination
         share = 0.0 if imagination is None else imagination.config.imagined_share
+        if agent.world_model is not None and not agent.world_model.imagining:
+            share = 0.0  # lim.gate: the model does not yet beat the warp
         real = batch_size - imagined_count(batch_size, share)
         weight = None
         if agent.priorities is not None:
@@ -229,13 +231,14 @@ class LirlSampler:
         if imagination is None:
             return batch
         lim = imagination.config
-        imagined = imagination.draw(
-            sac_policy(agent.sac),
-            batch_size - real,
-            agent.env_steps,
-            lambda: self.uniform.sample(buffer, lim.start_pool, device).obs,
-        )
-        batch = concat_batches(batch, imagined)
+        if real < batch_size:
+            imagined = imagination.draw(
+                sac_policy(agent.sac),
+                batch_size - real,
+                agent.env_steps,
+                lambda: self.uniform.sample(buffer, lim.start_pool, device).obs,
+            )
+            batch = concat_batches(batch, imagined)
         if agent.world_model_due():
             batch.sequences = self.sequences.sample(
                 buffer, lim.sequence_batch, lim.sequence_length, device

@@ -147,6 +147,11 @@ class LIMConfig:
     # world's own motion on the finest obstacle channel; with reward "swept" such a
     # predicted collision also costs the world's collision penalty. Needs the prior.
     contacts: bool = False
+    # Imagination gated by the model's error (ours, issue 21 §2): imagined rows only while
+    # its one-step map error on real sequences, taken before each of its steps on them
+    # (a running mean, GATE_DECAY), is below the kinematic warp's on the same; until then
+    # every row of a batch is real. Needs the run's coverage world, for the warp.
+    gate: bool = False
 
     def __post_init__(self) -> None:
         for name in (
@@ -193,6 +198,7 @@ class LIMConfig:
             isinstance(self.contacts, bool),
             f"lim.contacts must be true or false: {self.contacts!r}",
         )
+        _require(isinstance(self.gate, bool), f"lim.gate must be true or false, got {self.gate!r}")
         _require(
             not self.contacts or self.prior == "kinematic",
             "lim.contacts stops the kinematic warp at known obstacles: set lim.prior='kinematic'",

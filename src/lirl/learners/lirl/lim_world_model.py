@@ -75,6 +75,9 @@ IMAGINED = -1  # env_index and slot of an imagined transition: it lives in no re
 Policy = Callable[[Observation], torch.Tensor]  # observations → actions in [−1, 1]
 # count → that many fresh starts: real observations o_0 and their z_0
 Restart = Callable[[int], tuple[dict[str, torch.Tensor], torch.Tensor]]
+GATE_DECAY = 0.9
+"""Weight of the past in the running one-step errors that ``lim.gate`` compares: about the
+last ten world-model steps."""
 PRIOR_EPSILON = 1e-3
 """ε of :func:`residual_logits`: the warp's fractions are clipped to [ε, 1 − ε] before the
 logit. Below half a uint8 step (1/510), so a zero residual gives back every warped byte."""
@@ -202,6 +205,17 @@ class WorldModel:
         self.cells: int | None = None  # the world's pixel_cells, which the warp moves by
         if self.config.prior == "kinematic":
             self._use_kinematic_prior(observation_space, world)
+        # lim.gate: the world the warp-only reference moves by, and the running one-step
+        # map errors (model, warp) on real sequences before each step on them.
+        self.reference: EnvConfig | None = None
+        self.one_step_errors: tuple[float, float] | None = None
+        if self.config.gate:
+            if world is None:
+                raise ValueError(
+                    "lim.gate compares the model with the kinematic warp: "
+                    "pass the coverage world (WorldModel(..., world=env_config))"
+                )
+            self.reference, self.cells = world, cells_per_pixel(world)
         self.optimizer = torch.optim.Adam(
             self.nets.parameters(), lr=self.config.learning_rate, fused=True
         )
@@ -378,9 +392,50 @@ class WorldModel:
             recon = recon + _bernoulli_nll(logits[key], _unit(key, flat[key]))
         return recon
 
+    @property
+    def imagining(self) -> bool:
+        """Whether imagined rows enter the batches: always, or with ``lim.gate`` once the
+        model's running one-step error is below the warp's."""
+        if not self.config.gate:
+            return True
+        return (
+            self.one_step_errors is not None and self.one_step_errors[0] < self.one_step_errors[1]
+        )
+
+    @torch.no_grad()
+    def _score_one_step(self, seq: SequenceBatch) -> dict[str, torch.Tensor]:
+        """Update the running one-step map errors of the model and of the warp alone on
+        ``seq``, which the model has not yet stepped on (``lim.gate``)."""
+        assert isinstance(seq.obs, dict) and self.reference is not None
+        first = {k: v[:, 0] for k, v in seq.obs.items()}
+        (predicted,) = self.predict(first, seq.action[:, :1])
+        real = _unit("maps", seq.obs["maps"][:, 1])
+        moved = warp_maps(
+            first["maps"].cpu().numpy(),
+            seq.action[:, 0].cpu().numpy(),
+            self.reference,
+            cells=self.cells,
+        )
+        warp = torch.from_numpy(moved).to(real.device)
+        now = ((predicted["maps"] - real).pow(2).mean(), (_unit("maps", warp) - real).pow(2).mean())
+        model, reference = (float(e) for e in now)
+        if self.one_step_errors is not None:
+            past_model, past_reference = self.one_step_errors
+            model = GATE_DECAY * past_model + (1.0 - GATE_DECAY) * model
+            reference = GATE_DECAY * past_reference + (1.0 - GATE_DECAY) * reference
+        self.one_step_errors = (model, reference)
+        return {
+            "wm/one_step_error": torch.tensor(model),
+            "wm/warp_error": torch.tensor(reference),
+            "wm/imagining": torch.tensor(float(self.imagining)),
+        }
+
     def train_step(self, sequences: SequenceBatch) -> dict[str, float]:
-        """One Adam step on real sequences from the replay; raises before a NaN step."""
+        """One Adam step on real sequences from the replay; raises before a NaN step.
+        With ``lim.gate`` the sequences first score the model against the warp."""
+        scores = self._score_one_step(sequences) if self.config.gate else {}
         total, parts = self.losses(sequences)
+        parts.update(scores)
         raise_if_diverged(total, "world model", self.updates)
         self.optimizer.zero_grad(set_to_none=True)
         total.backward()
@@ -487,9 +542,12 @@ class WorldModel:
             "networks": self.nets.state_dict(),
             "optimizer": self.optimizer.state_dict(),
             "updates": self.updates,
+            "one_step_errors": self.one_step_errors,
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.nets.load_state_dict(state["networks"])
         self.optimizer.load_state_dict(state["optimizer"])
         self.updates = int(state["updates"])
+        errors = state.get("one_step_errors")  # absent from checkpoints before lim.gate
+        self.one_step_errors = None if errors is None else (float(errors[0]), float(errors[1]))
