@@ -32,6 +32,11 @@ class FinishAtOnce(StandStill):
     done = True
 
 
+class FullAhead(StandStill):
+    def act(self, observation: Any, info: dict[str, Any]) -> np.ndarray:
+        return np.array([1.0, 0.0], dtype=np.float32)
+
+
 @pytest.fixture(scope="module")
 def room(tmp_path_factory: pytest.TempPathFactory) -> str:
     path = Path(tmp_path_factory.mktemp("maps")) / "room.npy"
@@ -55,7 +60,9 @@ def test_each_way_an_episode_ends_has_its_own_reason(room: str) -> None:
     assert reached["end"] == "goal"
     capped = run_episode(StandStill(), config(room), seed=0, max_steps=3)
     assert capped["end"] == "max_steps"
-    ends = {e["end"] for e in (stalled, out_of_time, finished, reached, capped)}
+    crashed = run_episode(FullAhead(), config(room, end_on_collision=True), seed=0)
+    assert crashed["end"] == "collision" and crashed["collisions"] == 1
+    ends = {e["end"] for e in (stalled, out_of_time, finished, reached, capped, crashed)}
     assert ends == set(END_REASONS)
 
 

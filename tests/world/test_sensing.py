@@ -125,6 +125,36 @@ def test_collision_costs_the_penalty(room_file: Path) -> None:
     )
 
 
+@pytest.mark.parametrize("rows", [30, 60])
+def test_a_penalty_share_costs_the_same_share_of_any_rooms_area_reward(
+    rows: int, tmp_path: Path
+) -> None:
+    path = tmp_path / "room.npy"
+    np.save(path, walled_room(rows=rows, cols=80))
+    config = small_config(path, reward=RewardConfig(collision_penalty_share=0.01))
+    env = CoverageEnv(config)
+    env.reset(seed=0, options={"start_pose": (7.45, 1.55, 0.0)})  # facing the east wall
+    _, _, _, _, info = env.step(np.array([1.0, 0.0], dtype=np.float32))
+    assert info["collided"]
+    everything = config.area_reward(env.world.reachable_area)  # R_area of covering it all
+    assert info["reward_collision"] == pytest.approx(-0.01 * everything)
+    assert everything > (100 if rows == 60 else 40)  # the larger room costs more per collision
+
+
+def test_a_world_that_ends_on_collision_terminates_there(room_file: Path) -> None:
+    from dataclasses import replace
+
+    base = small_config(room_file)
+    config = replace(base, episode=replace(base.episode, end_on_collision=True))
+    env = CoverageEnv(config)
+    env.reset(seed=0, options={"start_pose": (2.05, 3.05, 0.0)})
+    _, _, terminated, _, info = env.step(np.array([1.0, 0.0], dtype=np.float32))
+    assert not info["collided"] and not terminated
+    env.reset(seed=0, options={"start_pose": (7.45, 3.05, 0.0)})
+    _, _, terminated, truncated, info = env.step(np.array([1.0, 0.0], dtype=np.float32))
+    assert info["collided"] and terminated and not truncated
+
+
 def test_terrain_scales_the_speed() -> None:
     """Outdoor terrain classes scale v_max: on a 0.4 factor the robot covers 0.4 of the way."""
     feasible = np.ones((100, 100), dtype=np.uint8)

@@ -30,7 +30,7 @@ from lirl.world.env import CoverageEnv
 
 # Why an episode ended: the coverage goal; the time cap; no new coverage for the stall
 # time; the controller had nothing left (``controller.done``); the caller's --max-steps.
-END_REASONS = ("goal", "time_limit", "stalled", "done", "max_steps")
+END_REASONS = ("goal", "collision", "time_limit", "stalled", "done", "max_steps")
 
 RULE_COUNTS = ("escapes", "stall_sampled_steps")  # lirl.evaluation.escape_rules, per episode
 SUMMARY_KEYS = (
@@ -152,8 +152,8 @@ def run_episode(
                 frames.append(env.render())
             if progress:
                 shown.update(info["sim_time"] / 60.0, f"coverage {100.0 * info['coverage']:.1f} %")
-            if terminated:
-                end = "goal"
+            if terminated:  # the goal, or a collision in a world that ends there
+                end = "collision" if info["coverage"] < env.config.episode.goal_coverage else "goal"
                 break
             if truncated:
                 out_of_time = info["sim_time"] >= env.episode_time_cap - 1e-9

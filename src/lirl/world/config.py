@@ -198,12 +198,18 @@ class RewardConfig:
     tv_weight: float = 0.5
     collision_penalty: float = 10.0
     step_penalty: float = 0.0
+    # Ours (issue 20 §3): a collision's penalty as this share of all the area reward the
+    # map holds (R_area summed over its reachable area), instead of collision_penalty, so
+    # a collision costs the same share on a 5 m room and on a 50 m office.
+    collision_penalty_share: float | None = None
 
     def __post_init__(self) -> None:
         _positive("reward.area_weight", self.area_weight)
         _non_negative("reward.tv_weight", self.tv_weight)
         _non_negative("reward.collision_penalty", self.collision_penalty)
         _non_negative("reward.step_penalty", self.step_penalty)
+        if self.collision_penalty_share is not None:
+            _non_negative("reward.collision_penalty_share", self.collision_penalty_share)
 
 
 @dataclass(frozen=True)
@@ -218,6 +224,9 @@ class EpisodeConfig:
     goal_coverage: float = 0.99
     max_time: float | None = 3600.0
     max_stall_time: float = 300.0
+    # Ours (issue 20 §3): a collision ends the episode (terminated), so what the robot
+    # would have covered after it is lost: a training setting.
+    end_on_collision: bool = False
 
     def __post_init__(self) -> None:
         _positive("episode.dt", self.dt)
@@ -228,6 +237,10 @@ class EpisodeConfig:
         if self.max_time is not None:
             _positive("episode.max_time", self.max_time)
         _positive("episode.max_stall_time", self.max_stall_time)
+        _require(
+            isinstance(self.end_on_collision, bool),
+            f"episode.end_on_collision must be true or false, got {self.end_on_collision!r}",
+        )
 
 
 @dataclass(frozen=True)

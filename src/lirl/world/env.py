@@ -98,6 +98,12 @@ class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
         start = (options or {}).get("start_pose", config.start_pose)
         self._world = World(config, truth, start, self.np_random)
         self._max_time = time_cap(config, truth)
+        share = config.reward.collision_penalty_share
+        self._collision_penalty = (
+            config.reward.collision_penalty
+            if share is None
+            else share * config.area_reward(self._world.reachable_area)
+        )
         self._next_change = 0
         self._last_progress_time = 0.0
         self.path = [(self._world.pose[0], self._world.pose[1])]
@@ -136,12 +142,14 @@ class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
         rewards = {
             "reward_area": r_area,
             "reward_tv": r_tv,
-            "reward_collision": -reward.collision_penalty if outcome.collided else 0.0,
+            "reward_collision": -self._collision_penalty if outcome.collided else 0.0,
             "reward_step": -reward.step_penalty,
         }
         if outcome.new_cells > 0:
             self._last_progress_time = world.sim_time
-        terminated = world.coverage >= episode.goal_coverage
+        terminated = world.coverage >= episode.goal_coverage or (
+            episode.end_on_collision and outcome.collided
+        )
         truncated = not terminated and (
             world.sim_time >= self._max_time - 1e-9
             or world.sim_time - self._last_progress_time >= episode.max_stall_time - 1e-9
