@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# The collision term on the office, one change per arm (issue 20 §3).
+#
+# Each arm fine-tunes the shipped rooms agent on office variants with the `rooms-fine-tune`
+# recipe (its policy, fresh critics held 100k steps, α where its run left it) and the
+# `rl-cpp-large` sensor, the same start and budget for every arm; only the world's collision
+# term differs:
+#   penalty  the default: −10 per collision (reward.collision_penalty)
+#   ends     a collision ends the training episode (episode.end_on_collision)
+#   share    each collision costs 1.7 % of the map's whole area reward
+#            (reward.collision_penalty_share = 0.017: what −10 costs in an empty 5 m room
+#            with the rl-cpp robot, where the rooms agent learned; docs/environment.md)
+#   free     a collision costs its time and no reward (reward.collision_penalty = 0)
+# Then the run is scored with both action modes on the canonical office (5 episodes) and on
+# 10 office variants it never trained on (map seeds 9001–9010, one episode each), always
+# under the default world, so every arm is measured by the same rules.
+#
+#   benchmarks/office_collision_arms.sh ARM SEED OUT_ROOT [STEPS]
+#   benchmarks/office_collision_arms.sh ends 0 runs/office-collision
+# EVAL_STEPS=N caps each evaluation episode at N steps (a quick check of the script only).
+#
+# Writes OUT_ROOT/ARM-sSEED/{run/,office_{mean,sampled}.json,variants_{mean,sampled}.csv}.
+set -euo pipefail
+arm=$1 seed=$2 root=$3 steps=${4:-350000}
+case $arm in
+    penalty) term=() ;;
+    ends) term=(--set world.episode.end_on_collision=true) ;;
+    share) term=(--set world.reward.collision_penalty_share=0.017) ;;
+    free) term=(--set world.reward.collision_penalty=0) ;;
+    *) echo "unknown arm '$arm': choose penalty, ends, share or free" >&2; exit 2 ;;
+esac
+out="$root/$arm-s$seed"
+run="$out/run"
+cap=(); [[ -n ${EVAL_STEPS:-} ]] && cap=(--max-steps "$EVAL_STEPS")
+mkdir -p "$out"
+if [[ -d "$run/checkpoints" ]]; then
+    lirl train --resume "$run" --no-progress
+else
+    lirl train --config rooms-fine-tune --scenario office --preset rl-cpp-large \
+        --set curriculum=benchmarks/curricula/office_variants.toml --steps "$steps" \
+        --seed "$seed" --out "$run" --no-progress "${term[@]}"
+fi
+for mode in mean sampled; do
+    flag=(); [[ $mode == sampled ]] && flag=(--stochastic)
+    lirl eval --agent "$run" --scenario office --preset rl-cpp-large --episodes 5 --seed 0 \
+        --quiet "${flag[@]}" "${cap[@]}" --json "$out/office_${mode}.json"
+    echo "map_seed,coverage,collisions_per_min" > "$out/variants_${mode}.csv"
+    for map_seed in $(seq 9001 9010); do
+        lirl eval --agent "$run" --scenario office --preset rl-cpp-large --episodes 1 \
+            --seed 0 --set map_seed="$map_seed" --quiet "${flag[@]}" "${cap[@]}" \
+            --json "$out/variant_${map_seed}_${mode}.json"
+        python - "$out/variant_${map_seed}_${mode}.json" "$map_seed" \
+            >> "$out/variants_${mode}.csv" <<'EOF'
+import json, sys
+summary = json.load(open(sys.argv[1]))["summary"]
+print(f"{sys.argv[2]},{summary['coverage']['mean']:.2f},{summary['collisions_per_min']['mean']:.3f}")
+EOF
+    done
+done
