@@ -293,6 +293,17 @@ def test_the_gate_scores_the_model_against_the_warp_before_each_step(office: Off
     assert model.imagining
 
 
+def test_the_gate_of_a_kinematic_model_opens_only_once_its_residual_helps(office: Office) -> None:
+    """Its reference is its own warp: an untrained residual adds nothing, so it stays shut."""
+    buffer, space, world = office
+    model = WorldModel(space, 2, replace(KINEMATIC, contacts=True, gate=True), world=world)
+    model.train_step(sequences(buffer))
+    assert model.one_step_errors is not None
+    mine, warp = model.one_step_errors
+    assert mine == pytest.approx(warp, rel=1e-5)  # a tie: the gate needs the model to win
+    assert not model.imagining
+
+
 def test_a_gated_run_draws_no_imagined_row_while_its_model_trails_the_warp(
     tmp_path: Path,
 ) -> None:

@@ -149,7 +149,8 @@ class LIMConfig:
     contacts: bool = False
     # Imagination gated by the model's error (ours, issue 21 §2): imagined rows only while
     # its one-step map error on real sequences, taken before each of its steps on them
-    # (a running mean, GATE_DECAY), is below the kinematic warp's on the same; until then
+    # (a running mean, GATE_DECAY), is below the warp's alone on the same (its own prior
+    # without the residual; for the plain LIM the warp from the actions); until then
     # every row of a batch is real. Needs the run's coverage world, for the warp.
     gate: bool = False
 
@@ -196,7 +197,7 @@ class LIMConfig:
         )
         _require(
             isinstance(self.contacts, bool),
-            f"lim.contacts must be true or false: {self.contacts!r}",
+            f"lim.contacts must be true or false, got {self.contacts!r}",
         )
         _require(isinstance(self.gate, bool), f"lim.gate must be true or false, got {self.gate!r}")
         _require(

@@ -78,6 +78,9 @@ Restart = Callable[[int], tuple[dict[str, torch.Tensor], torch.Tensor]]
 GATE_DECAY = 0.9
 """Weight of the past in the running one-step errors that ``lim.gate`` compares: about the
 last ten world-model steps."""
+GATE_MARGIN = 0.99
+"""``lim.gate`` opens when the model's error is below this share of the warp's: a win by
+1 %, so that an untrained residual, which ties the warp up to float rounding, does not."""
 PRIOR_EPSILON = 1e-3
 """ε of :func:`residual_logits`: the warp's fractions are clipped to [ε, 1 − ε] before the
 logit. Below half a uint8 step (1/510), so a zero residual gives back every warped byte."""
@@ -394,30 +397,37 @@ class WorldModel:
 
     @property
     def imagining(self) -> bool:
-        """Whether imagined rows enter the batches: always, or with ``lim.gate`` once the
-        model's running one-step error is below the warp's."""
+        """Whether imagined rows enter the batches: always, or with ``lim.gate`` while the
+        model's running one-step error is below the warp's (by :data:`GATE_MARGIN`)."""
         if not self.config.gate:
             return True
-        return (
-            self.one_step_errors is not None and self.one_step_errors[0] < self.one_step_errors[1]
-        )
+        errors = self.one_step_errors
+        return errors is not None and errors[0] < GATE_MARGIN * errors[1]
 
     @torch.no_grad()
     def _score_one_step(self, seq: SequenceBatch) -> dict[str, torch.Tensor]:
         """Update the running one-step map errors of the model and of the warp alone on
-        ``seq``, which the model has not yet stepped on (``lim.gate``)."""
+        ``seq``, which the model has not yet stepped on (``lim.gate``). The warp alone is
+        the model's own prior without its residual (with its contacts, if on; clipped to
+        [ε, 1 − ε] as :func:`residual_logits` clips it, so an untrained residual ties it
+        exactly); for the plain LIM, the warp from the actions, clipped alike."""
         assert isinstance(seq.obs, dict) and self.reference is not None
         first = {k: v[:, 0] for k, v in seq.obs.items()}
         (predicted,) = self.predict(first, seq.action[:, :1])
         real = _unit("maps", seq.obs["maps"][:, 1])
-        moved = warp_maps(
-            first["maps"].cpu().numpy(),
-            seq.action[:, 0].cpu().numpy(),
-            self.reference,
-            cells=self.cells,
-        )
-        warp = torch.from_numpy(moved).to(real.device)
-        now = ((predicted["maps"] - real).pow(2).mean(), (_unit("maps", warp) - real).pow(2).mean())
+        prior = self.warp(first["maps"], seq.action[:, 0])
+        if prior is None:
+            moved = warp_maps(
+                first["maps"].cpu().numpy(),
+                seq.action[:, 0].cpu().numpy(),
+                self.reference,
+                cells=self.cells,
+            )
+            alone = torch.from_numpy(moved).to(real.device)
+        else:
+            alone = prior.maps
+        alone_mean = _unit("maps", alone).clamp_(PRIOR_EPSILON, 1.0 - PRIOR_EPSILON)
+        now = ((predicted["maps"] - real).pow(2).mean(), (alone_mean - real).pow(2).mean())
         model, reference = (float(e) for e in now)
         if self.one_step_errors is not None:
             past_model, past_reference = self.one_step_errors
