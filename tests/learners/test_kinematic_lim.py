@@ -188,6 +188,7 @@ def test_with_contacts_the_warp_stops_at_known_obstacles_and_its_reward_charges_
     moved = warp_maps(obs["maps"].numpy(), act.numpy(), world, pose_change=change, swept_area=area)
     assert torch.equal(warp.maps, torch.from_numpy(moved))
     expected = world.area_reward(area) - world.reward.collision_penalty * stopped
+    assert warp.reward is not None
     torch.testing.assert_close(warp.reward, torch.from_numpy(expected).float())
     assert stopped.any()  # 150 random office steps run into walls
 

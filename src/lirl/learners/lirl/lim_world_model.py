@@ -90,10 +90,11 @@ class Warp(NamedTuple):
     """The kinematic prior of a step: o_t's maps moved by a_t (uint8), and its reward:
     R_area of the area its painting newly covers
     (:meth:`lirl.world.config.EnvConfig.area_reward`), minus the collision penalty where
-    ``lim.contacts`` found the known obstacles stop the robot."""
+    ``lim.contacts`` found the known obstacles stop the robot; None unless
+    ``lim.reward = "swept"`` reads it."""
 
     maps: torch.Tensor
-    reward: torch.Tensor
+    reward: torch.Tensor | None
 
 
 def residual_logits(moved: torch.Tensor, residual: torch.Tensor) -> torch.Tensor:
@@ -282,8 +283,8 @@ class WorldModel:
 
     def warp(self, maps: torch.Tensor, action: torch.Tensor) -> Warp | None:
         """The kinematic prior of the next maps: uint8 ``maps`` (N, C, H, W) moved by
-        ``action`` (N, 2), and the R_area of what it paints, on the maps' device; None
-        without the prior."""
+        ``action`` (N, 2), and (with ``lim.reward = "swept"``) the reward read off it, on
+        the maps' device; None without the prior."""
         world = self.world
         if world is None:
             return None
@@ -291,6 +292,9 @@ class WorldModel:
         change, collided = None, None
         if self.config.contacts:
             change, collided = contact_pose_change(observed, actions, world, cells=self.cells)
+        if self.config.reward != "swept":  # no reward read off the warp: not measured
+            moved = warp_maps(observed, actions, world, cells=self.cells, pose_change=change)
+            return Warp(torch.from_numpy(moved).to(maps.device), None)
         area = np.empty(maps.shape[0])
         moved = warp_maps(
             observed, actions, world, cells=self.cells, pose_change=change, swept_area=area
@@ -307,7 +311,7 @@ class WorldModel:
         """The predicted reward of a step: the head's, plus the warp's where
         ``lim.reward = "swept"``."""
         if self.config.reward == "swept":
-            assert warp is not None  # the config requires the kinematic prior
+            assert warp is not None and warp.reward is not None  # the config requires the prior
             return head + warp.reward
         return head
 
