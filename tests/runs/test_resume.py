@@ -8,6 +8,7 @@ and there the claim is that nothing stored before the checkpoint changes.
 
 from __future__ import annotations
 
+import pickle
 import shutil
 from dataclasses import replace
 from pathlib import Path
@@ -93,6 +94,8 @@ def test_resume_keeps_the_saved_settings_and_refuses_to_change_what_the_run_lear
     with pytest.raises(ResumeConflictError) as error:
         build_run(replace(config, agent="ddpg", n_envs=4), tmp_path, resume=True)
     assert set(error.value.conflicts) == {"agent", "n_envs"}
+    crossed = pickle.loads(pickle.dumps(error.value))  # as a Ray trial reports it
+    assert (crossed.conflicts, str(crossed)) == (error.value.conflicts, str(error.value))
     run = build_run(replace(config, total_steps=90, torch_threads=2), tmp_path, resume=True)
     assert run.changes == {"total_steps": (60, 90), "torch_threads": (1, 2)}
     assert run.config == replace(config, total_steps=90, torch_threads=2)
@@ -107,8 +110,18 @@ def test_a_coverage_config_read_back_from_config_json_differs_in_nothing() -> No
     world = scenario_config("office").to_dict()
     config = replace(tiny("sac"), env_id="lirl/Coverage-v0", env_kwargs={"config": world})
     reread = config_from_dict(json.loads(json.dumps(config_to_dict(config))))
-    assert reread.env_kwargs != config.env_kwargs  # () became []
+    assert reread.env_kwargs == config.env_kwargs  # rebuilt as a world: [] is () again
     assert config_differences(config, reread) == {}
+
+
+def test_a_world_saved_before_a_setting_existed_resumes_with_its_default() -> None:
+    from lirl.runs.config import config_differences, config_from_dict, config_to_dict
+
+    world = scenario_config("office").to_dict()
+    config = replace(tiny("sac"), env_id="lirl/Coverage-v0", env_kwargs={"config": world})
+    saved = config_to_dict(config)
+    del saved["env_kwargs"]["config"]["episode"]["end_on_collision"]
+    assert config_differences(config_from_dict(saved), config) == {}
 
 
 def test_a_new_run_refuses_a_directory_holding_one_and_overwrite_replaces_it(

@@ -103,8 +103,8 @@ def typed_settings(args: argparse.Namespace, config: Any, new_run: bool) -> Any:
 
 def _world(args: argparse.Namespace, config: Any) -> Any:
     """The world of --scenario / --map (replacing the file's) and --preset (on top of it)."""
-    from lirl.runs.config import with_changes
-    from lirl.runs.config_file import COVERAGE_ENV, run_world_config
+    from lirl.runs.config import COVERAGE_ENV, with_changes
+    from lirl.runs.config_file import run_world_config
     from lirl.world.config import SCENARIO_NAMES
     from lirl.world.env import effective_config
     from lirl.world.overrides import apply_preset, build_env_config

@@ -18,9 +18,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from lirl.runs.config import RunConfig, with_changes
+from lirl.runs.config import COVERAGE_ENV, RunConfig, with_changes
 from lirl.runs.config_file import (
-    COVERAGE_ENV,
     apply_table,
     new_run_config,
     run_world_config,

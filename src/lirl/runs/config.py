@@ -24,12 +24,13 @@ from lirl.learners.config import (
 )
 from lirl.learners.lirl.config import LIMConfig, LirlConfig
 from lirl.planners.registry import PLANNERS
-from lirl.world.config import _positive, _require, replace_paths
+from lirl.world.config import EnvConfig, _positive, _require, replace_paths
 from lirl.world.curriculum import CurriculumConfig
 
 AgentName = Literal["sac", "ddpg", "ppo", "lirl", "mb-i"]
 AGENT_NAMES: tuple[str, ...] = get_args(AgentName)
 LIRL_AGENTS = ("lirl", "mb-i")  # the agents a LirlConfig applies to
+COVERAGE_ENV = "lirl/Coverage-v0"  # the id whose env_kwargs hold a whole world
 DeviceName = Literal["auto", "cpu", "cuda"]
 
 
@@ -309,6 +310,14 @@ def _build(cls: type[_C], data: dict[str, Any]) -> _C:
     return cls(**kwargs)
 
 
+def _current_world(env_id: object, env_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """A whole world's settings as this version writes them: a run saved before a world
+    setting existed trained with its default, so a resume must not read it as a change."""
+    if env_id != COVERAGE_ENV or not isinstance(env_kwargs.get("config"), dict):
+        return env_kwargs
+    return {**env_kwargs, "config": EnvConfig.from_dict(env_kwargs["config"]).to_dict()}
+
+
 def config_from_dict(data: dict[str, Any]) -> RunConfig:
     """Rebuild (and so re-validate) a :class:`RunConfig` saved by :func:`config_to_dict`."""
     parts = {
@@ -323,7 +332,7 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
         # Runs saved before lirl.memory_read_dim put the raw memory read in s_t.
         data = {**data, "lirl": {"memory_read_dim": None, **data["lirl"]}}
     nested: dict[str, Any] = {k: _build(cls, dict(data.get(k, {}))) for k, cls in parts.items()}
-    top["env_kwargs"] = dict(top.get("env_kwargs", {}))
+    top["env_kwargs"] = _current_world(top.get("env_id"), dict(top.get("env_kwargs", {})))
     if top.get("curriculum") is not None:
         top["curriculum"] = CurriculumConfig.from_dict(top["curriculum"])
     if top.get("prior_data") is not None:

@@ -25,7 +25,7 @@ from typing import Any
 
 import tomli_w
 
-from lirl.runs.config import RunConfig, config_to_dict, with_changes
+from lirl.runs.config import COVERAGE_ENV, RunConfig, config_to_dict, with_changes
 from lirl.world.config import EnvConfig
 from lirl.world.curriculum import CurriculumConfig, default_curriculum
 from lirl.world.env import effective_config
@@ -38,7 +38,6 @@ from lirl.world.overrides import (
 )
 from lirl.world.scenarios import scenario_config
 
-COVERAGE_ENV = "lirl/Coverage-v0"  # the id whose env_kwargs hold a whole world
 NONE = "none"
 
 

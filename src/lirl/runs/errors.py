@@ -30,3 +30,7 @@ class ResumeConflictError(ValueError):
         self.conflicts = conflicts
         named = ", ".join(f"{k} (saved {s!r}, asked {w!r})" for k, (s, w) in conflicts.items())
         super().__init__(f"{run_dir}: a resume cannot change {named}")
+
+    def __reduce__(self) -> tuple[type, tuple[object, dict[str, tuple[Any, Any]]]]:
+        """Rebuilt from its own arguments, so the error crosses processes (a Ray trial) intact."""
+        return type(self), (self.run_dir, self.conflicts)
