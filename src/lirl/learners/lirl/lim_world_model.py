@@ -417,9 +417,11 @@ class WorldModel:
         exactly); for the plain LIM, the warp from the actions, clipped alike."""
         assert isinstance(seq.obs, dict) and self.reference is not None
         first = {k: v[:, 0] for k, v in seq.obs.items()}
-        (predicted,) = self.predict(first, seq.action[:, :1])
+        z = self.posterior(first).mean
+        predicted, prior, _, _ = self._predict_step(
+            z, self.initial_state(z), first["maps"], seq.action[:, 0]
+        )
         real = _unit("maps", seq.obs["maps"][:, 1])
-        prior = self.warp(first["maps"], seq.action[:, 0])
         if prior is None:
             moved = warp_maps(
                 first["maps"].cpu().numpy(),
@@ -481,13 +483,21 @@ class WorldModel:
         maps = obs["maps"]
         out = []
         for t in range(actions.shape[1]):
-            warp = self.warp(maps, actions[:, t])
-            h, prior = self.transition(z, actions[:, t], h)
-            z = prior.mean
-            decoded = self.decode(z, None if warp is None else warp.maps)
+            decoded, _, z, h = self._predict_step(z, h, maps, actions[:, t])
             maps = self.to_observation(decoded)["maps"]
-            out.append({**decoded, "reward": self.reward(self.heads(h, z)[0], warp)})
+            out.append(decoded)
         return out
+
+    def _predict_step(
+        self, z: torch.Tensor, h: torch.Tensor, maps: torch.Tensor, action: torch.Tensor
+    ) -> tuple[dict[str, torch.Tensor], Warp | None, torch.Tensor, torch.Tensor]:
+        """One step of :meth:`predict` from (z, h) and the maps it holds: the decoded mean
+        with its ``"reward"``, the warp it started from, and the next (z, h)."""
+        warp = self.warp(maps, action)
+        h, prior = self.transition(z, action, h)
+        z = prior.mean
+        decoded = self.decode(z, None if warp is None else warp.maps)
+        return {**decoded, "reward": self.reward(self.heads(h, z)[0], warp)}, warp, z, h
 
     @torch.no_grad()
     def imagine(
