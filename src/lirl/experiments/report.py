@@ -323,33 +323,71 @@ def _fig4(report: Report, part: Experiment) -> None:
     )
     _metric_rows(report, part, [world])
     for claim in part.claims:
-        mine, theirs = reached.get(claim["agent"], []), reached.get(claim["against"], [])
-        if not mine or not theirs:
-            missing = [a for a in (claim["agent"], claim["against"]) if not reached.get(a)]
-            reason = f"no finished trial with a finished training episode of {', '.join(missing)}"
-            _verdict(report, claim, "inconclusive", reason + " yet.")
-            continue
-        a = [math.inf if f is None else f for f in mine]
-        b = [math.inf if f is None else f for f in theirs]
-        if all(math.isinf(x) for x in a + b):
-            _verdict(
-                report,
-                claim,
-                "inconclusive",
-                "neither reaches 90 % in a training episode within this scale's budget and "
-                "training horizon (its train_time_cap): the claim is not tested.",
-            )
-        elif max(a) < min(b):
-            _verdict(
-                report,
-                claim,
-                "holds",
-                f"every {claim['agent']} seed gets there before every {claim['against']} seed.",
-            )
-        elif max(b) < min(a):
-            _verdict(report, claim, "fails", f"every {claim['against']} seed gets there first.")
-        else:
-            _verdict(report, claim, "inconclusive", "the seeds of the two interleave.")
+        if claim["kind"] == "sooner":
+            _claim_sooner(report, claim, reached)
+        elif claim["kind"] == "evaluated":
+            _claim_evaluated(report, claim, world)
+
+
+def _claim_sooner(
+    report: Report, claim: dict[str, Any], reached: dict[str, list[float | None]]
+) -> None:
+    """``agent``'s seeds reach 90 % in fewer training episodes than ``against``'s."""
+    mine, theirs = reached.get(claim["agent"], []), reached.get(claim["against"], [])
+    if not mine or not theirs:
+        missing = [a for a in (claim["agent"], claim["against"]) if not reached.get(a)]
+        reason = f"no finished trial with a finished training episode of {', '.join(missing)}"
+        _verdict(report, claim, "inconclusive", reason + " yet.")
+        return
+    a = [math.inf if f is None else f for f in mine]
+    b = [math.inf if f is None else f for f in theirs]
+    if all(math.isinf(x) for x in a + b):
+        _verdict(
+            report,
+            claim,
+            "inconclusive",
+            "neither reaches 90 % in a training episode within this scale's budget and "
+            "training horizon (its train_time_cap): the claim is not tested.",
+        )
+    elif max(a) < min(b):
+        _verdict(
+            report,
+            claim,
+            "holds",
+            f"every {claim['agent']} seed gets there before every {claim['against']} seed.",
+        )
+    elif max(b) < min(a):
+        _verdict(report, claim, "fails", f"every {claim['against']} seed gets there first.")
+    else:
+        _verdict(report, claim, "inconclusive", "the seeds of the two interleave.")
+
+
+SETTLED = {
+    "holds": "intervals apart",
+    "fails": "intervals apart, the other way",
+    "inconclusive": "intervals overlap",
+}
+
+
+def _claim_evaluated(report: Report, claim: dict[str, Any], world: str) -> None:
+    """``agent`` beats ``against`` on an evaluated metric with the mean action and with
+    sampled actions, both trained for the scale's env steps: a claim at equal steps."""
+    metric = claim.get("metric", "coverage")
+    label, better = METRICS[metric]
+    outcomes, found = [], []
+    for key in ("mean", "sampled"):
+        a = stat(report.trials.pooled(claim["agent"], world, key), metric)
+        b = stat(report.trials.pooled(claim["against"], world, key), metric)
+        outcome = compare(a, b, better)
+        outcomes.append(outcome)
+        settled = SETTLED[outcome] if min(a.n, b.n) >= 2 else "too few values to compare"
+        found.append(f"{MODES[key]} {a.text()} against {b.text()} ({change(a, b)}, {settled})")
+    _verdict(
+        report,
+        claim,
+        _combine(outcomes),
+        f"{label} of {claim['agent']} against {claim['against']}: " + "; ".join(found) + ".",
+    )
 
 
 def _first_at(values: np.ndarray, level: float) -> float | None:
