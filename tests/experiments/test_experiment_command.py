@@ -86,7 +86,7 @@ def test_smoke_suite_is_killed_resumed_and_reported(tmp_path: Path) -> None:
     )
     for agent in agents:
         assert f"| {agent} |" in text
-    assert text.count("**Claim:") == 6
+    assert text.count("**Claim:") == 9  # Table 2's 3, Fig. 4's 4, Fig. 5's and Table 3's
     assert "data:image/png;base64," in (out / "report.html").read_text()
     manifest = json.loads((out / "experiment.json").read_text())
     assert len(manifest["runs"]) == 2
@@ -132,3 +132,13 @@ def test_the_ablation_claim_counts_ablations_only() -> None:
     claim = load_experiment("table3").claims[0]
     assert set(claim["ablations"]) < set(load_experiment("table3").variants)
     assert "lirl-kinematic" not in claim["ablations"]
+
+
+def test_the_variants_beyond_the_papers_are_named_as_ours() -> None:
+    """Fig. 4 draws the paper's agents apart from ours: every variant is one or the other."""
+    papers = set(load_experiment("table2").variants)
+    for name in ("fig4", "table3"):
+        experiment = load_experiment(name)
+        beyond = set(experiment.variants) - papers - {"no-maer", "no-lim", "no-mspl", "fixed-n5"}
+        assert set(experiment.ours) == beyond, name
+    assert set(load_experiment("all").ours) == set(load_experiment("fig4").ours)

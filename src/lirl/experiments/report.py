@@ -39,6 +39,7 @@ METRICS = {  # name → (label, better)
     "collisions_per_min": ("collisions / min", "lower"),
 }
 MODES = {"mean": "mean action", "sampled": "sampled actions", "planner": "planner"}
+REFERENCES = ("lirl", "sac")  # drawn beside an experiment's own variants: the paper's claim
 
 
 @dataclass(frozen=True)
@@ -276,30 +277,37 @@ def _fig4(report: Report, part: Experiment) -> None:
     trials = report.trials
     world = part.worlds[0]
     report.add(f"## Fig. 4: learning curves on {WORLD_NAMES[world]}", "")
+    rows = [[v for v in part.variants if v not in part.ours]]
+    if part.ours:
+        rows.append([*(v for v in REFERENCES if v in part.variants), *part.ours])
     report.add(
         "Coverage of each training episode (sampled actions, as trained), smoothed over 5 "
-        "episodes; the line is the mean over seeds and the band one standard deviation.",
+        "episodes; the line is the mean over seeds and the band one standard deviation."
+        + (" Top: the paper's agents; below: ours, beside LIRL and SAC." if part.ours else ""),
         "",
     )
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    fig, axes = plt.subplots(len(rows), 2, figsize=(11, 4 * len(rows)), squeeze=False)
+    palette = plt.get_cmap("tab10")
+    colours = {v: palette(i % palette.N) for i, v in enumerate(part.variants)}
     reached: dict[str, list[float | None]] = {}
-    for variant in part.variants:
-        curves = [
-            read_run(trials.out / "trials" / r["id"] / "run", variant)
-            for r in trials.of(variant, world)
-        ]
-        curves = [c for c in curves if len(c.steps)]
-        if not curves:
-            continue
-        reached[variant] = [_first_at(smoothed(c.coverage_pct, 5), 90.0) for c in curves]
-        for axis, xs in ((axes[0], "episodes"), (axes[1], "steps")):
-            _band(axis, curves, xs, variant)
-    for axis, label in zip(axes, ("training episode", "env steps"), strict=True):
-        axis.set_xlabel(label)
-        axis.set_ylabel("coverage %")
-        axis.axhline(90.0, color="grey", lw=0.8, ls="--")
-        if reached:
-            axis.legend(fontsize=8)
+    for row, variants in zip(axes, rows, strict=True):
+        for variant in variants:
+            curves = [
+                read_run(trials.out / "trials" / r["id"] / "run", variant)
+                for r in trials.of(variant, world)
+            ]
+            curves = [c for c in curves if len(c.steps)]
+            if not curves:
+                continue
+            reached[variant] = [_first_at(smoothed(c.coverage_pct, 5), 90.0) for c in curves]
+            for axis, xs in zip(row, ("episodes", "steps"), strict=True):
+                _band(axis, curves, xs, variant, colours[variant])
+        for axis, label in zip(row, ("training episode", "env steps"), strict=True):
+            axis.set_xlabel(label)
+            axis.set_ylabel("coverage %")
+            axis.axhline(90.0, color="grey", lw=0.8, ls="--")
+            if axis.get_legend_handles_labels()[0]:
+                axis.legend(fontsize=8)
     if not reached:
         report.add(
             "No training episode finished within this scale's budget and training horizon: "
@@ -308,6 +316,7 @@ def _fig4(report: Report, part: Experiment) -> None:
         )
         plt.close(fig)
     else:
+        fig.tight_layout()
         report.figure(fig, "fig4_learning_curves", f"learning curves on {WORLD_NAMES[world]}")
     report.add("| agent | first episode at 90 % (per seed) | paper |", "|---|---|---|")
     for variant, firsts in reached.items():
@@ -395,7 +404,7 @@ def _first_at(values: np.ndarray, level: float) -> float | None:
     return float(above[0] + 1) if above.size else None
 
 
-def _band(axis: Any, curves: list[Any], xs: str, label: str) -> None:
+def _band(axis: Any, curves: list[Any], xs: str, label: str, colour: Any) -> None:
     length = min(len(c.steps) for c in curves)
     ys = np.stack([smoothed(c.coverage_pct, 5)[:length] for c in curves])
     x = (
@@ -404,8 +413,8 @@ def _band(axis: Any, curves: list[Any], xs: str, label: str) -> None:
         else np.mean([c.steps[:length] for c in curves], axis=0)
     )
     mean, std = ys.mean(axis=0), ys.std(axis=0)
-    (line,) = axis.plot(x, mean, label=f"{label} (n={len(curves)})")
-    axis.fill_between(x, mean - std, mean + std, color=line.get_color(), alpha=0.2)
+    axis.plot(x, mean, color=colour, label=f"{label} (n={len(curves)})")
+    axis.fill_between(x, mean - std, mean + std, color=colour, alpha=0.2)
 
 
 def _fig5(report: Report, part: Experiment) -> None:

@@ -81,6 +81,7 @@ class Experiment:
     paper: dict[str, Any] = field(default_factory=dict)
     claims: tuple[dict[str, Any], ...] = ()
     parts: tuple[Experiment, ...] = ()  # the experiments ``all`` includes
+    ours: tuple[str, ...] = ()  # the variants beyond the paper's, drawn apart from its agents
 
 
 def experiment_names() -> list[str]:
@@ -108,6 +109,7 @@ def load_experiment(name: str) -> Experiment:
             variants={k: v for p in parts for k, v in p.variants.items()},
             planners=tuple(dict.fromkeys(x for p in parts for x in p.planners)),
             parts=parts,
+            ours=tuple(dict.fromkeys(x for p in parts for x in p.ours)),
         )
     experiment = Experiment(
         name=name,
@@ -118,7 +120,11 @@ def load_experiment(name: str) -> Experiment:
         changes=tuple(data.get("changes", ())),
         paper=dict(data.get("paper", {})),
         claims=tuple(data.get("claims", ())),
+        ours=tuple(data.get("ours", ())),
     )
+    strangers = sorted(set(experiment.ours) - set(experiment.variants))
+    if strangers:
+        raise ValueError(f"{name}: ours names no variant {strangers}")
     for claim in experiment.claims:
         unknown = set(claim.get("ablations", ())) - set(experiment.variants)
         if unknown:
