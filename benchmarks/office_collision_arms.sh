@@ -19,7 +19,11 @@
 #   benchmarks/office_collision_arms.sh ends 0 runs/office-collision
 # EVAL_STEPS=N caps each evaluation episode at N steps (a quick check of the script only).
 #
-# Writes OUT_ROOT/ARM-sSEED/{run/,office_{mean,sampled}.json,variants_{mean,sampled}.csv}.
+# Then benchmarks/critic_standstill.py reads the critic at a standstill against moving along
+# one canonical office episode per action mode.
+#
+# Writes OUT_ROOT/ARM-sSEED/{run/,office_{mean,sampled}.json,variants_{mean,sampled}.csv,
+# critic_{mean,sampled}.json}.
 set -euo pipefail
 arm=$1 seed=$2 root=$3 steps=${4:-350000}
 case $arm in
@@ -56,4 +60,7 @@ summary = json.load(open(sys.argv[1]))["summary"]
 print(f"{sys.argv[2]},{summary['coverage']['mean']:.2f},{summary['collisions_per_min']['mean']:.3f}")
 EOF
     done
+    python benchmarks/critic_standstill.py --agent "$run" --scenario office \
+        --preset rl-cpp-large --episodes 1 --seed 0 "${flag[@]}" "${cap[@]}" \
+        --json "$out/critic_${mode}.json"
 done
