@@ -201,3 +201,18 @@ def test_write_and_read_are_inverse_for_a_curriculum_with_maps(tmp_path: Path) -
     (tmp_path / "elsewhere" / "run.toml").write_text(write_run_config(config))
     assert read_run_config(tmp_path / "elsewhere" / "run.toml") == config
     assert replace(config, seed=1) != config  # the comparison can fail
+
+
+def test_validation_maps_are_found_from_the_run_file_or_the_working_directory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from lirl.runs.config_file import apply_settings
+
+    (tmp_path / "recipes").mkdir()
+    run_file = tmp_path / "recipes" / "run.toml"
+    run_file.write_text('eval_maps = "../maps/validation"\n')
+    assert read_run_config(run_file).eval_maps == str(tmp_path / "maps" / "validation")
+    monkeypatch.chdir(tmp_path)
+    config = apply_settings(RunConfig(), ["eval_maps=split/*.png"])
+    assert config.eval_maps == str(tmp_path / "split" / "*.png")
+    assert apply_settings(config, ["eval_maps=none"]).eval_maps is None

@@ -105,6 +105,9 @@ class RunConfig:
     gradient_steps: int = 1  # updates per round
     eval_every: int = 10_000
     eval_episodes: int = 3
+    # Map files (a folder or glob) the periodic evaluation scores instead of the run's own
+    # world: a validation split to choose checkpoints/best by (runs/validation_maps.py).
+    eval_maps: str | None = None
     checkpoint_every: int = 5_000
     keep_checkpoints: int = 2
     log_every: int = 1_000
@@ -167,6 +170,10 @@ class RunConfig:
         _positive_int("gradient_steps", self.gradient_steps)
         _positive_int("eval_every", self.eval_every)
         _require(self.eval_episodes >= 0, f"eval_episodes must be ≥ 0: {self.eval_episodes}")
+        _require(
+            self.eval_maps is None or (isinstance(self.eval_maps, str) and bool(self.eval_maps)),
+            f"eval_maps must be a folder or glob of map files: {self.eval_maps!r}",
+        )
         _positive_int("checkpoint_every", self.checkpoint_every)
         _positive_int("keep_checkpoints", self.keep_checkpoints)
         _positive_int("log_every", self.log_every)

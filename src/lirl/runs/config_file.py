@@ -141,6 +141,8 @@ def apply_table(base: RunConfig, data: Mapping[str, Any], relative_to: Path) -> 
             changes.setdefault("env_kwargs", {})  # another env: the world's settings do not apply
         elif key == "init_from":
             changes[key] = _weights_path(_field_value(RunConfig, key, value), relative_to)
+        elif key == "eval_maps":
+            changes[key] = _maps_path(_field_value(RunConfig, key, value), relative_to)
         elif key != "agent":
             changes[key] = _field_value(RunConfig, key, value)
     if "prior_data" in data and "critic_layer_norm" not in data.get("sac", {}):
@@ -262,6 +264,8 @@ def set_path(config: RunConfig, path: str, text: str) -> RunConfig:
         raise ValueError(str(error)) from None
     if path == "init_from":
         value = _weights_path(value, Path.cwd())
+    elif path == "eval_maps":
+        value = _maps_path(value, Path.cwd())
     section = path.partition(".")[0]
     if section not in PARTS:
         return with_changes(config, {path: value})
@@ -280,6 +284,11 @@ def _weights_path(source: str | None, relative_to: Path) -> str | None:
     if source is None or source.startswith("pretrained:"):
         return source
     return str((relative_to / source).resolve())
+
+
+def _maps_path(where: str | None, relative_to: Path) -> str | None:
+    """A folder or glob of map files made absolute, so a run finds them from anywhere."""
+    return None if where is None else str((relative_to / where).resolve())
 
 
 def run_world_config(config: RunConfig) -> EnvConfig:

@@ -43,6 +43,7 @@ from lirl.runs.run_dir import (
     write_config,
 )
 from lirl.runs.run_state import Run, RunState, best_kept
+from lirl.runs.validation_maps import check_evaluation_worlds
 from lirl.world.env import CoverageEnv
 
 
@@ -68,6 +69,7 @@ def build_run(
                 recover_aside(out_dir)
         check_new_run(out_dir, overwrite)
         check_trains(config)
+        check_evaluation_worlds(config)
         parts = _parts(config)  # a config or env that fails to build leaves no directory
         if config.init_from is not None:  # and neither do weights that do not fit
             load_initial_weights(parts.agent, config)
@@ -183,6 +185,7 @@ def _resume(wanted: RunConfig, out_dir: Path) -> Run:
             f"nothing to train; resume it with a larger --steps (above {step})"
         )
     check_trains(run.config)
+    check_evaluation_worlds(run.config)
     return run
 
 

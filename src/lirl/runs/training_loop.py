@@ -49,6 +49,7 @@ from lirl.runs.prior_data import PriorMixSampler
 from lirl.runs.run_build import build_run
 from lirl.runs.run_log import EpisodeCsv, RunLog
 from lirl.runs.run_state import Run, keep_best, save
+from lirl.runs.validation_maps import evaluation_worlds
 from lirl.world.env import CoverageEnv
 
 
@@ -175,7 +176,9 @@ def _evaluate(run: Run, log: RunLog) -> dict[str, float]:
         world = env.unwrapped
         if isinstance(world, CoverageEnv):
             episodes = [
-                run_episode(controller, world.config, seed + i) for i in range(cfg.eval_episodes)
+                run_episode(controller, scored, seed + i)
+                for scored in evaluation_worlds(cfg, world.config)
+                for i in range(cfg.eval_episodes)
             ]
             summary = summarize(episodes)
             result = {key: float(summary[key]["mean"]) for key in EVAL_METRICS}
