@@ -393,3 +393,37 @@ def test_the_level_kernel_is_the_upsampled_coarser_scale_around_the_image() -> N
         np.testing.assert_allclose(got, want, atol=1e-6)
     with pytest.raises(ValueError, match="no coarser scale"):
         ew._level(maps, 3, 4, 32, 4)
+
+
+def test_painting_only_near_the_sweep_skips_no_pixel_the_sweep_reaches() -> None:
+    """The kernel visits the pixels meeting the sweep's box and not wholly covered; every
+    pixel's fraction, measured one by one, must give the same image."""
+    rng = np.random.default_rng(7)
+    size, tool = 24, 0.5
+    half = 0.5 * (size - 1)
+    for side in (0.1, 0.4, 1.6):
+        count = 40
+        turn = rng.uniform(-1.5, 1.5, count)
+        length = rng.uniform(-1.5, 1.5, count)
+        curvature = np.where(rng.random(count) < 0.2, 0.0, turn / np.where(length, length, 1))
+        change = np.stack(
+            [rng.uniform(-1, 1, count), rng.uniform(-1, 1, count), rng.uniform(-1, 1, count)], 1
+        )
+        sweeps = np.column_stack(
+            [change[:, :2], np.cos(change[:, 2]), np.sin(change[:, 2]), length, curvature]
+        )
+        reaches = np.maximum(np.abs(length), np.hypot(change[:, 0], change[:, 1])) + tool
+        out = np.zeros((count, CHANNELS, size, size), dtype=np.uint8)
+        out[:, COVERAGE] = rng.integers(0, 256, (count, size, size)) * (
+            rng.random((count, 1, 1)) < 0.5
+        )
+        expected = out[:, COVERAGE].copy()
+        for b in range(count):
+            for i in range(size):
+                for j in range(size):
+                    fraction = ew._covered_fraction(
+                        (j - half) * side, (i - half) * side, side, sweeps[b], reaches[b], tool, 4
+                    )
+                    expected[b, i, j] = max(expected[b, i, j], math.floor(fraction * 255 + 0.5))
+        ew._paint_sweep(out, 0, side, sweeps, reaches, tool, 4)
+        np.testing.assert_array_equal(out[:, COVERAGE], expected)

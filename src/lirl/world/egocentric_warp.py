@@ -253,6 +253,44 @@ def _covered_fraction(
     return inside / (n * n) * (a1 - a0) * (l1 - l0) / (side * side)
 
 
+ARC_POINTS = 8
+"""Chords of the tool's arc whose ends bound the region it sweeps (:func:`_swept_box`)."""
+
+
+@njit(cache=True)
+def _swept_box(sweep: np.ndarray, tool: float) -> tuple[float, float, float, float]:
+    """(a_min, a_max, l_min, l_max) in the frame at t+1 of a box holding everything within
+    ``tool`` of the arc: the box of :data:`ARC_POINTS` + 1 points along it, grown by the
+    tool radius and by how far a chord between them strays from the arc (κ·chord²/8)."""
+    dx, dy, c, s, length, curvature = sweep
+    a_min, a_max, l_min, l_max = math.inf, -math.inf, math.inf, -math.inf
+    for k in range(ARC_POINTS + 1):
+        along = length * k / ARC_POINTS
+        turn = curvature * along
+        if abs(turn) < STRAIGHT_TURN:
+            px, py = along, 0.0
+        else:
+            px, py = math.sin(turn) / curvature, (1.0 - math.cos(turn)) / curvature
+        a = c * (px - dx) + s * (py - dy)  # the arc's point in the frame at t+1
+        lft = -s * (px - dx) + c * (py - dy)
+        a_min, a_max = min(a_min, a), max(a_max, a)
+        l_min, l_max = min(l_min, lft), max(l_max, lft)
+    chord = abs(length) / ARC_POINTS
+    grow = tool + abs(curvature) * chord * chord / 8.0 + 1e-9
+    return a_min - grow, a_max + grow, l_min - grow, l_max + grow
+
+
+@njit(cache=True)
+def _pixels_meeting(
+    low: float, high: float, side: float, half: float, lo: int, hi: int
+) -> tuple[int, int]:
+    """The range of pixel indices in ``lo:hi`` whose side (centre (k − half)·side) meets
+    [low, high]."""
+    first = max(lo, int(math.ceil(low / side + half - 0.5)))
+    last = min(hi, int(math.floor(high / side + half + 0.5)) + 1)
+    return first, max(first, last)
+
+
 @njit(cache=True)
 def _paint_kernel(
     coverage: np.ndarray,
@@ -265,12 +303,19 @@ def _paint_kernel(
     sub: int,
 ) -> None:
     """Raise ``coverage`` (B, size, size) to each pixel's swept fraction, rows ``lo:hi`` and
-    columns ``lo:hi`` (columns run along the heading (a), rows along its left normal (l))."""
+    columns ``lo:hi`` (columns run along the heading (a), rows along its left normal (l)).
+    A pixel already wholly covered is skipped: no fraction raises it."""
     half = 0.5 * (coverage.shape[-1] - 1)
     for b in range(coverage.shape[0]):
-        for i in range(lo, hi):
+        a_min, a_max, l_min, l_max = _swept_box(sweeps[b], tool)
+        # The pixels whose square meets the box; every other one is swept by nothing.
+        i0, i1 = _pixels_meeting(l_min, l_max, side, half, lo, hi)
+        j0, j1 = _pixels_meeting(a_min, a_max, side, half, lo, hi)
+        for i in range(i0, i1):
             lft = (i - half) * side
-            for j in range(lo, hi):
+            for j in range(j0, j1):
+                if coverage[b, i, j] == 255:
+                    continue
                 fraction = _covered_fraction(
                     (j - half) * side, lft, side, sweeps[b], reaches[b], tool, sub
                 )
