@@ -12,6 +12,7 @@
 # and WARMUP world-model steps taken (LIRL) before each run's clock starts (`--prefill`,
 # `--world-model-warmup`; the BEFORE_SRC must know them). EXTRA: more flags for every run.
 # PRIOR: LIRL flags run as variant "prior" in every round too (issue 21's kinematic prior).
+# RUN_SECONDS: the wall time of each run (default 45).
 set -euo pipefail
 out=$1
 rounds=$2
@@ -24,7 +25,8 @@ fi
 
 bench() {  # variant, src folder, agent, more flags
   # shellcheck disable=SC2086  # EXTRA and the fourth argument are lists of flags
-  PYTHONPATH=$2 python -m lirl.cli bench train --agent "$3" --scenario office --seconds 45 \
+  PYTHONPATH=$2 python -m lirl.cli bench train --agent "$3" --scenario office \
+    --seconds "${RUN_SECONDS:-45}" \
     --set learning_starts=300 "${long[@]}" ${EXTRA:-} ${4:-} --json |
     sed "s/^{/{\"variant\": \"$1\", /" >>"$out"
 }
