@@ -142,3 +142,21 @@ def test_the_variants_beyond_the_papers_are_named_as_ours() -> None:
         beyond = set(experiment.variants) - papers - {"no-maer", "no-lim", "no-mspl", "fixed-n5"}
         assert set(experiment.ours) == beyond, name
     assert set(load_experiment("all").ours) == set(load_experiment("fig4").ours)
+
+
+@pytest.mark.slow
+def test_trials_added_to_an_experiment_run_beside_tunes_restored_state(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A grid that grew since Tune saved its state (a variant added to the file) runs the
+    new trials too, instead of restoring the old grid and leaving them undone."""
+    from lirl.experiments import tune_runner
+
+    grid = [t for t in trials(load_experiment("table2"), "smoke") if not t.trained]
+    shown = grid[:1]
+    monkeypatch.setattr(tune_runner, "trials", lambda *_args, **_kwargs: shown)
+    out = tmp_path / "grown"
+    tune_runner.run_experiment("table2", "smoke", out, progress=False)
+    shown = grid[:2]
+    results = tune_runner.run_experiment("table2", "smoke", out, progress=False)
+    assert sorted(r["id"] for r in results) == sorted(t.id for t in grid[:2])

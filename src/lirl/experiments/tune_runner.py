@@ -89,14 +89,17 @@ def _tune(
         label = f"{name}-{scale}-seeds{seeds or 'default'}"
         path = storage / label
         tuner = None
-        if tune.Tuner.can_restore(str(path)):
+        if tune.Tuner.can_restore(str(path)) and set(pending) <= _saved_grid(path):
             try:
                 tuner = tune.Tuner.restore(
                     str(path), trainable, resume_unfinished=True, restart_errored=True
                 )
-            except (ValueError, RuntimeError):  # another grid or a damaged state: start anew
+            except (ValueError, RuntimeError):  # a damaged state: start anew
                 tuner = None
         if tuner is None:
+            _set_aside(path)  # a grid without some pending trial (the file grew), or damaged
+            path.mkdir(parents=True)
+            (path / GRID).write_text(json.dumps(pending))
             reporter = tune.CLIReporter(
                 metric_columns=PROGRESS_COLUMNS, parameter_columns={"trial": "trial"},
                 max_report_frequency=30, print_intermediate_tables=True,
@@ -117,6 +120,25 @@ def _tune(
     finally:
         if started_here:
             ray.shutdown()
+
+
+GRID = "lirl_grid.json"  # the trial ids a Tune state was started for, beside it
+
+
+def _saved_grid(path: Path) -> set[str]:
+    """The trial ids of the Tune state at ``path`` (none if it does not say)."""
+    try:
+        return set(json.loads((path / GRID).read_text()))
+    except (OSError, ValueError):
+        return set()
+
+
+def _set_aside(path: Path) -> None:
+    """Move a Tune state that cannot run the pending trials out of the way, its trial logs
+    kept beside it (the trials' own work is in OUT/trials and is not touched)."""
+    if path.exists():
+        stamp = f"{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}"
+        path.rename(path.with_name(f"{path.name}.superseded-{stamp}"))
 
 
 def _trainable(
