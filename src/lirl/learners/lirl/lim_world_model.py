@@ -292,13 +292,13 @@ class WorldModel:
         change, collided = None, None
         if self.config.contacts:
             change, collided = contact_pose_change(observed, actions, world, cells=self.cells)
-        if self.config.reward != "swept":  # no reward read off the warp: not measured
-            moved = warp_maps(observed, actions, world, cells=self.cells, pose_change=change)
-            return Warp(torch.from_numpy(moved).to(maps.device), None)
-        area = np.empty(maps.shape[0])
+        # The swept area only where a reward is read off the warp.
+        area = np.empty(maps.shape[0]) if self.config.reward == "swept" else None
         moved = warp_maps(
             observed, actions, world, cells=self.cells, pose_change=change, swept_area=area
         )
+        if area is None:
+            return Warp(torch.from_numpy(moved).to(maps.device), None)
         reward = world.area_reward(area)
         if collided is not None:
             reward = reward - world.reward.collision_penalty * collided
