@@ -57,15 +57,21 @@ def parse(argv: list[str]) -> argparse.Namespace:
 
 
 @torch.no_grad()
-def probe(agent: SAC, observation: Any) -> tuple[dict[str, float], np.ndarray]:
-    """Q of each probe action and of μ(s) at one observation, and μ(s) itself."""
+def act(
+    agent: SAC, observation: Any, stochastic: bool, probed: bool
+) -> tuple[np.ndarray, dict[str, float] | None]:
+    """The action the policy takes at one observation (μ(s), or a sample), and, if
+    ``probed``, the critic's Q of each probe action and of μ(s): one encoder pass for both."""
     features = agent.encoder(to_tensor(batch_of_one(observation), agent.device))
     mean = agent.actor.deterministic(features)
+    action = agent.actor(features)[0] if stochastic else mean
+    if not probed:
+        return action[0].cpu().numpy(), None
     actions = {"mean": mean}
-    for name, action in PROBES.items():
-        actions[name] = torch.tensor([action], dtype=mean.dtype, device=mean.device)
+    for name, probe in PROBES.items():
+        actions[name] = torch.tensor([probe], dtype=mean.dtype, device=mean.device)
     values = {k: float(agent.critic(features, a).min(dim=0).values) for k, a in actions.items()}
-    return values, mean[0].cpu().numpy()
+    return action[0].cpu().numpy(), values
 
 
 def drive(args: argparse.Namespace) -> dict[str, Any]:
@@ -84,10 +90,9 @@ def drive(args: argparse.Namespace) -> dict[str, Any]:
         observation, info = env.reset(seed=args.seed + episode)
         step, done = 0, False
         while not done and (args.max_steps is None or step < args.max_steps):
-            values, mean = probe(agent, observation)
-            if step % args.every == 0:
+            action, values = act(agent, observation, args.stochastic, step % args.every == 0)
+            if values is not None:
                 rows.append(values)
-            action = agent.act(batch_of_one(observation))[0] if args.stochastic else mean
             observation, _, terminated, truncated, info = env.step(scale_action(action, space))
             collisions += int(info["collided"])
             step += 1
