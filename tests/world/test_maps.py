@@ -64,6 +64,14 @@ def test_truncated_npy_is_refused(tmp_path: Path) -> None:
         read_map_file(tmp_path / "cut.npy")
 
 
+def test_npy_with_nan_is_refused_by_name(tmp_path: Path) -> None:
+    grid = np.zeros((20, 20))
+    grid[3, 4] = np.nan
+    np.save(tmp_path / "broken.npy", grid)
+    with pytest.raises(ValueError, match="broken.npy.*NaN"):
+        read_map_file(tmp_path / "broken.npy")
+
+
 def test_map_without_free_space_is_refused(tmp_path: Path) -> None:
     np.save(tmp_path / "solid.npy", np.ones((20, 20), dtype=np.uint8))
     with pytest.raises(ValueError, match="no free space"):

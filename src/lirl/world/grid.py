@@ -143,6 +143,12 @@ def _read_npy(path: Path, max_cells: int) -> NDArray[np.bool_]:
             f"got shape {array.shape} and dtype {array.dtype}"
         )
     check_map_size(f"map file {str(path)!r}", array.shape, max_cells)
+    if np.issubdtype(array.dtype, np.floating) and not np.isfinite(array).all():
+        # NaN != 0 would read as an obstacle and hide a broken export behind "no free space".
+        raise ValueError(
+            f"map file {str(path)!r} holds NaN or infinite values; "
+            "a .npy map marks obstacles nonzero and free cells 0"
+        )
     return np.asarray(array != 0)
 
 
