@@ -59,4 +59,26 @@ def test_an_equal_steps_claim_without_the_other_agents_trials_is_inconclusive(
     tmp_path: Path,
 ) -> None:
     text = _verdict(_experiment(tmp_path, {("a", "mean"): [80, 82], ("a", "sampled"): [90, 91]}))
+    assert "Inconclusive at this scale: no finished trial of b yet." in text
+
+
+def test_an_equal_steps_claim_with_one_value_a_side_is_not_settled(tmp_path: Path) -> None:
+    one_each = {("a", m): [80.0] for m in ("mean", "sampled")}
+    one_each |= {("b", m): [10.0] for m in ("mean", "sampled")}
+    text = _verdict(_experiment(tmp_path, one_each))
     assert "Inconclusive at this scale" in text and "too few values to compare" in text
+
+
+def test_table3_reads_each_ablation_at_equal_steps_in_both_action_modes(tmp_path: Path) -> None:
+    from lirl.experiments.report import _table3
+    from lirl.experiments.spec import load_experiment
+
+    coverage = {("lirl", "mean"): [40, 42, 44], ("lirl", "sampled"): [80, 81, 82]}
+    coverage |= {("no-maer", "mean"): [20, 21, 22], ("no-maer", "sampled"): [60, 61, 62]}
+    trials = _experiment(tmp_path, coverage)
+    report = Report(trials, tmp_path / "figures")
+    _table3(report, load_experiment("table3"))
+    text = report.markdown()
+    assert "| no-maer | n/a [+16.5 %] | n/a [+71.4 %] | n/a | -50.0 % | -24.7 % |" in text
+    assert "covers more than LIRL without MAER.** Holds at this scale" in text
+    assert "without MSPL.** Inconclusive at this scale: no finished trial of no-mspl yet." in text

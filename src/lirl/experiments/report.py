@@ -383,6 +383,11 @@ def _claim_evaluated(report: Report, claim: dict[str, Any], world: str) -> None:
     sampled actions, both trained for the scale's env steps: a claim at equal steps."""
     metric = claim.get("metric", "coverage")
     label, better = METRICS[metric]
+    absent = [a for a in (claim["agent"], claim["against"]) if not report.trials.of(a, world)]
+    if absent:
+        reason = f"no finished trial of {' or '.join(absent)} yet."
+        _verdict(report, claim, "inconclusive", reason)
+        return
     outcomes, found = [], []
     for key in ("mean", "sampled"):
         a = stat(report.trials.pooled(claim["agent"], world, key), metric)
@@ -509,12 +514,14 @@ def _table3(report: Report, part: Experiment) -> None:
     report.add(f"## Table 3: ablations on {WORLD_NAMES[world]}", "")
     report.add(
         "Each variant against full LIRL with the mean action: the change of its pooled mean, "
-        "per cent (the paper's in brackets); below, each metric with its interval.",
+        "per cent (the paper's in brackets), and of its coverage with sampled actions; below, "
+        "each metric with its interval.",
         "",
     )
     report.add(
-        "| variant | Δ time to 95 % | Δ collisions / min | Δ path efficiency | Δ coverage |",
-        "|---|---|---|---|---|",
+        "| variant | Δ time to 95 % | Δ collisions / min | Δ path efficiency | Δ coverage "
+        "| Δ coverage, sampled |",
+        "|---|---|---|---|---|---|",
     )
     full = trials.pooled(base, world, "mean")
     longer: dict[str, str] = {}
@@ -536,21 +543,17 @@ def _table3(report: Report, part: Experiment) -> None:
             if key and key in paper:
                 cell += f" [{paper[key]:+.1f} %]"
             cells.append(cell)
+        sampled = trials.pooled(variant, world, "sampled")
+        full_sampled = trials.pooled(base, world, "sampled")
+        cells.append(change(stat(sampled, "coverage"), stat(full_sampled, "coverage")))
         longer[variant] = compare(stat(mine, "t95_min"), stat(full, "t95_min"), "higher")
         report.add(f"| {variant} | " + " | ".join(cells) + " |")
     report.add("")
-    report.add(
-        "| variant | " + " | ".join(m[0] for m in METRICS.values()) + " |",
-        "|" + "---|" * (1 + len(METRICS)),
-    )
-    for variant in part.variants:
-        episodes = trials.pooled(variant, world, "mean")
-        if episodes:
-            report.add(
-                f"| {variant} | " + " | ".join(stat(episodes, m).text(2) for m in METRICS) + " |"
-            )
-    report.add("")
+    _metric_rows(report, part, [world])
     for claim in part.claims:
+        if claim["kind"] == "evaluated":
+            _claim_evaluated(report, claim, world)
+            continue
         reached = stat(full, "t95_min").n
         listed = claim.get("ablations", list(longer))
         verdicts = [longer[v] for v in listed if v in longer]
