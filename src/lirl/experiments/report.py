@@ -28,7 +28,7 @@ import numpy as np
 
 from lirl.evaluation.metrics import summarize
 from lirl.evaluation.report import save_figure
-from lirl.experiments.learning_curve import read_run, smoothed
+from lirl.experiments.learning_curve import Curve, read_run, smoothed
 from lirl.experiments.spec import WORLD_NAMES, Experiment, load_experiment, load_scale
 from lirl.experiments.trial import RESULT
 
@@ -282,11 +282,13 @@ def _fig4(report: Report, part: Experiment) -> None:
         rows.append([*(v for v in REFERENCES if v in part.variants), *part.ours])
     report.add(
         "Coverage of each training episode (sampled actions, as trained), smoothed over 5 "
-        "episodes; the line is the mean over seeds and the band one standard deviation."
+        "episodes, against training episodes, env steps and training wall-clock (which "
+        "depends on what else the machine ran: the loads are in the footer); the line is the "
+        "mean over seeds and the band one standard deviation."
         + (" Top: the paper's agents; below: ours, beside LIRL and SAC." if part.ours else ""),
         "",
     )
-    fig, axes = plt.subplots(len(rows), 2, figsize=(11, 4 * len(rows)), squeeze=False)
+    fig, axes = plt.subplots(len(rows), len(X_AXES), figsize=(15, 4 * len(rows)), squeeze=False)
     palette = plt.get_cmap("tab10")
     colours = {v: palette(i % palette.N) for i, v in enumerate(part.variants)}
     reached: dict[str, list[float | None]] = {}
@@ -300,9 +302,9 @@ def _fig4(report: Report, part: Experiment) -> None:
             if not curves:
                 continue
             reached[variant] = [_first_at(smoothed(c.coverage_pct, 5), 90.0) for c in curves]
-            for axis, xs in zip(row, ("episodes", "steps"), strict=True):
+            for axis, xs in zip(row, X_AXES, strict=True):
                 _band(axis, curves, xs, variant, colours[variant])
-        for axis, label in zip(row, ("training episode", "env steps"), strict=True):
+        for axis, label in zip(row, X_AXES.values(), strict=True):
             axis.set_xlabel(label)
             axis.set_ylabel("coverage %")
             axis.axhline(90.0, color="grey", lw=0.8, ls="--")
@@ -409,14 +411,19 @@ def _first_at(values: np.ndarray, level: float) -> float | None:
     return float(above[0] + 1) if above.size else None
 
 
-def _band(axis: Any, curves: list[Any], xs: str, label: str, colour: Any) -> None:
+X_AXES = {"episodes": "training episode", "steps": "env steps", "minutes": "training minutes"}
+
+
+def _band(axis: Any, curves: list[Curve], xs: str, label: str, colour: Any) -> None:
+    """Seeds averaged episode by episode, up to the shortest; x is the seeds' mean step or
+    minute of that episode."""
     length = min(len(c.steps) for c in curves)
     ys = np.stack([smoothed(c.coverage_pct, 5)[:length] for c in curves])
-    x = (
-        np.arange(1, length + 1)
-        if xs == "episodes"
-        else np.mean([c.steps[:length] for c in curves], axis=0)
-    )
+    if xs == "episodes":
+        x = np.arange(1, length + 1, dtype=np.float64)
+    else:
+        per_seed = [c.steps if xs == "steps" else 60.0 * c.hours for c in curves]
+        x = np.mean([values[:length] for values in per_seed], axis=0)
     mean, std = ys.mean(axis=0), ys.std(axis=0)
     axis.plot(x, mean, color=colour, label=f"{label} (n={len(curves)})")
     axis.fill_between(x, mean - std, mean + std, color=colour, alpha=0.2)
