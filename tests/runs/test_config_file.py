@@ -216,3 +216,14 @@ def test_validation_maps_are_found_from_the_run_file_or_the_working_directory(
     config = apply_settings(RunConfig(), ["eval_maps=split/*.png"])
     assert config.eval_maps == str(tmp_path / "split" / "*.png")
     assert apply_settings(config, ["eval_maps=none"]).eval_maps is None
+
+
+def test_a_start_pose_in_a_wall_is_refused_before_the_run_writes_anything(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    pose = ["--set", "world.start_pose=[0.0, 0.0, 0.0]", "--set", "learning_starts=10"]
+    for extra in (["--dry-run"], ["--steps", "20"]):
+        out = tmp_path / "run"
+        assert main(["train", "--scenario", "office", *pose, "--out", str(out), *extra]) == 2
+        assert "start pose (0.00, 0.00) lies inside an obstacle" in capsys.readouterr().err
+        assert not out.exists()

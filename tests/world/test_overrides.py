@@ -156,6 +156,7 @@ def test_yaml_is_refused_with_the_reason(tmp_path: Path) -> None:
 def test_optional_fields_take_none_and_tuples_take_commas() -> None:
     assert parse_setting("episode.max_time=none") == ("episode.max_time", None)
     assert parse_setting("start_pose=1, 2.5, 0") == ("start_pose", (1.0, 2.5, 0.0))
+    assert parse_setting("start_pose=[1, 2.5, 0]") == ("start_pose", (1.0, 2.5, 0.0))
     assert parse_setting("max_map_cells=40000000") == ("max_map_cells", 40_000_000)
 
 

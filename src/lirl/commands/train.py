@@ -75,12 +75,14 @@ def run(args: argparse.Namespace) -> int:
     from lirl.learners.divergence import DivergenceError
     from lirl.runs.config_file import write_run_config
     from lirl.runs.errors import CheckpointError, ResumeConflictError
+    from lirl.runs.run_build import check_world
     from lirl.runs.run_state import Run
     from lirl.runs.training_loop import train
 
     resume = args.resume is not None
     config = resume_config(args) if resume else new_config(args)
     if args.dry_run:
+        check_world(config)
         print(write_run_config(config), end="")
         return 0
     out = args.resume or args.out or Path("runs") / f"{config.agent}-{args.scenario or 'office'}"

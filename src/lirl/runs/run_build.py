@@ -70,6 +70,7 @@ def build_run(
         check_new_run(out_dir, overwrite)
         check_trains(config)
         check_evaluation_worlds(config)
+        check_world(config)
         parts = _parts(config)  # a config or env that fails to build leaves no directory
         if config.init_from is not None:  # and neither do weights that do not fit
             load_initial_weights(parts.agent, config)
@@ -100,6 +101,17 @@ def build_run(
             lock.close()
         raise
     return run
+
+
+def check_world(config: RunConfig) -> None:
+    """Refuse, before a run writes anything, a world that cannot start: a map that does not
+    load, a start pose in a wall or outside the map, nothing reachable. One training env is
+    built and reset, as its first episode would be."""
+    env = make_training_env(config)
+    try:
+        env.reset(seed=config.seed)
+    finally:
+        env.close()
 
 
 def _record_prior(config: RunConfig) -> ReplayBuffer | None:

@@ -136,7 +136,8 @@ def convert(key: str, kind: Any, value: Any) -> Any:
             raise ValueError(f"{key} must be one of {list(args)}, got {value!r}")
         return value
     if origin is tuple:
-        items = value.split(",") if text else value
+        # "0,0,0", or "[0, 0, 0]" as it is written in a run file
+        items = value.strip().removeprefix("[").removesuffix("]").split(",") if text else value
         if not isinstance(items, list | tuple):
             raise ValueError(f"{key} must be a list of numbers, got {value!r}")
         element = args[0]
