@@ -531,6 +531,7 @@ def _table3(report: Report, part: Experiment) -> None:
         "|---|---|---|---|---|---|",
     )
     full = trials.pooled(base, world, "mean")
+    full_sampled = trials.pooled(base, world, "sampled")
     longer: dict[str, str] = {}
     for variant in part.variants:
         if variant == base:
@@ -551,7 +552,6 @@ def _table3(report: Report, part: Experiment) -> None:
                 cell += f" [{paper[key]:+.1f} %]"
             cells.append(cell)
         sampled = trials.pooled(variant, world, "sampled")
-        full_sampled = trials.pooled(base, world, "sampled")
         cells.append(change(stat(sampled, "coverage"), stat(full_sampled, "coverage")))
         longer[variant] = compare(stat(mine, "t95_min"), stat(full, "t95_min"), "higher")
         report.add(f"| {variant} | " + " | ".join(cells) + " |")
