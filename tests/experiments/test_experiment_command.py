@@ -160,3 +160,16 @@ def test_trials_added_to_an_experiment_run_beside_tunes_restored_state(
     shown = grid[:2]
     results = tune_runner.run_experiment("table2", "smoke", out, progress=False)
     assert sorted(r["id"] for r in results) == sorted(t.id for t in grid[:2])
+
+
+def test_a_claim_naming_no_variant_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
+    from lirl.experiments import spec
+
+    data = spec._read("fig4")
+    data["claims"] = [{**data["claims"][1], "against": "sca"}]
+    monkeypatch.setattr(spec, "_read", lambda name: data)
+    with pytest.raises(
+        ValueError,
+        match=r"fig4: claim 'lirl-covers-more-at-equal-steps' names no variant \['sca'\]",
+    ):
+        spec.load_experiment("fig4")

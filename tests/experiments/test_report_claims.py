@@ -82,3 +82,20 @@ def test_table3_reads_each_ablation_at_equal_steps_in_both_action_modes(tmp_path
     assert "| no-maer | n/a [+16.5 %] | n/a [+71.4 %] | n/a | -50.0 % | -24.7 % |" in text
     assert "covers more than LIRL without MAER.** Holds at this scale" in text
     assert "without MSPL.** Inconclusive at this scale: no finished trial of no-mspl yet." in text
+
+
+def test_a_claim_that_does_not_hold_carries_its_caveat_and_one_that_holds_does_not(
+    tmp_path: Path,
+) -> None:
+    claim = {**CLAIM, "caveat": "the model is young."}
+    apart = {("a", m): [80, 82, 84] for m in ("mean", "sampled")}
+    apart |= {("b", m): [40, 42, 44] for m in ("mean", "sampled")}
+    for name, coverage, shown in (
+        ("holds", apart, False),
+        ("fails", {**apart, ("a", "sampled"): [10, 11, 12]}, True),
+    ):
+        report = Report(_experiment(tmp_path / name, coverage), tmp_path / "figures")
+        _claim_evaluated(report, claim, "warehouse")
+        assert (
+            "Why it might not (a reading, not a test): the model is young." in report.markdown()
+        ) == shown

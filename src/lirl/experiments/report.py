@@ -165,8 +165,13 @@ def write_report(out: Path, html: bool = False) -> list[Path]:
 
 
 def _verdict(report: Report, claim: dict[str, Any], outcome: str, reason: str) -> None:
+    """The claim's verdict and the numbers behind it; where it does not hold, the spec's
+    ``caveat`` (why it might not, in words: what bears on it is measured elsewhere)."""
     word = {"holds": "Holds", "fails": "Does not hold", "inconclusive": "Inconclusive"}[outcome]
-    report.add(f"**Claim: {claim['text']}.** {word} at this scale: {reason}", "")
+    text = f"**Claim: {claim['text']}.** {word} at this scale: {reason}"
+    if outcome != "holds" and "caveat" in claim:
+        text += f" Why it might not (a reading, not a test): {claim['caveat']}"
+    report.add(text, "")
 
 
 def _table2(report: Report, part: Experiment) -> None:

@@ -126,7 +126,8 @@ def load_experiment(name: str) -> Experiment:
     if strangers:
         raise ValueError(f"{name}: ours names no variant {strangers}")
     for claim in experiment.claims:
-        unknown = set(claim.get("ablations", ())) - set(experiment.variants)
+        named = {claim.get("agent"), claim.get("against"), *claim.get("ablations", ())} - {None}
+        unknown = named - set(experiment.variants)
         if unknown:
             raise ValueError(f"{name}: claim {claim['id']!r} names no variant {sorted(unknown)}")
     return experiment
