@@ -478,13 +478,17 @@ def _fig5(report: Report, part: Experiment) -> None:
             kept[agent] = share
             (line,) = axis.plot(*_mean_curve(changed), label=agent)
             axis.plot(*_mean_curve(plain), color=line.get_color(), ls="--", lw=0.8)
-    for t in times:
-        axis.axvline(t, color="grey", lw=0.8)
-    axis.set_xlabel("minutes")
-    axis.set_ylabel("coverage %")
-    axis.legend(fontsize=8)
     report.add("")
-    report.figure(fig, "fig5_changes", "coverage before and after the changes")
+    if not kept:
+        plt.close(fig)
+        report.add("No finished trial with the changes yet: no curve to draw.", "")
+    else:
+        for t in times:
+            axis.axvline(t, color="grey", lw=0.8)
+        axis.set_xlabel("minutes")
+        axis.set_ylabel("coverage %")
+        axis.legend(fontsize=8)
+        report.figure(fig, "fig5_changes", "coverage before and after the changes")
     for claim in part.claims:
         a, b = kept.get(claim["agent"]), kept.get(claim["against"])
         if a is None or b is None:
