@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from lirl.experiments.manifest import record_run
 from lirl.experiments.report import Report, Trials, _claim_evaluated
 
 CLAIM = {
@@ -28,8 +29,7 @@ def _experiment(out: Path, coverage: dict[tuple[str, str], list[float]]) -> Tria
             if owner == agent:
                 episodes = [{"coverage": v} for v in values]
                 (folder / f"eval_{mode}.json").write_text(json.dumps({"episodes": episodes}))
-    manifest = {"experiment": "fig4", "scale": "small", "trials": agents}
-    (out / "experiment.json").write_text(json.dumps(manifest))
+    record_run(out, "fig4", "small", None, agents)
     return Trials(out)
 
 

@@ -29,7 +29,8 @@ import numpy as np
 from lirl.evaluation.metrics import summarize
 from lirl.evaluation.report import save_figure
 from lirl.experiments.learning_curve import Curve, read_run, smoothed
-from lirl.experiments.spec import WORLD_NAMES, Experiment, load_experiment, load_scale
+from lirl.experiments.manifest import read_manifest
+from lirl.experiments.spec import WORLD_NAMES, Experiment, load_experiments, load_scale
 from lirl.experiments.trial import RESULT
 
 METRICS = {  # name → (label, better)
@@ -77,12 +78,9 @@ class Trials:
 
     def __init__(self, out: Path) -> None:
         self.out = out
-        manifest = out / "experiment.json"
-        if not manifest.is_file():
-            raise ValueError(f"{out}: no experiment.json, so no `lirl experiment run` wrote here")
-        self.manifest = json.loads(manifest.read_text())
+        self.manifest = read_manifest(out)
         self.results: dict[str, dict[str, Any]] = {}
-        for trial_id in self.manifest["trials"]:
+        for trial_id in self.manifest.trials:
             path = out / "trials" / trial_id / RESULT
             if path.is_file():
                 self.results[trial_id] = json.loads(path.read_text())
@@ -145,12 +143,12 @@ class Report:
 def write_report(out: Path, html: bool = False) -> list[Path]:
     """Write ``report.md`` (and ``report.html``) for the experiment folder ``out``."""
     trials = Trials(out)
-    experiment = load_experiment(trials.manifest["experiment"])
-    scale = trials.manifest["scale"]
+    experiment = load_experiments(trials.manifest.experiments)
+    scale = trials.manifest.scale
     report = Report(trials, out / "figures")
     report.add(f"# {experiment.title}", "")
     report.add(f"Scale **{scale}**: {load_scale(scale)['about']}", "")
-    report.add(f"{len(trials.results)} of {len(trials.manifest['trials'])} trials finished.", "")
+    report.add(f"{len(trials.results)} of {len(trials.manifest.trials)} trials finished.", "")
     for part in experiment.parts or (experiment,):
         section = SECTIONS.get(part.name)
         if section is not None:
@@ -604,15 +602,16 @@ def _wall_clock(report: Report) -> None:
 
 def _footer(report: Report) -> None:
     manifest = report.trials.manifest
-    runs = manifest.get("runs", [])
+    runs = manifest.runs
     loads = ", ".join(f"{r['load']:.1f}" for r in runs)
     codes = Counter(r.get("code", "not recorded") for r in report.trials.results.values())
     report.add("---", "")
     report.add(
-        f"Written by `lirl experiment report` from `lirl experiment run {manifest['experiment']} "
-        f"--scale {manifest['scale']}`; trials by code "
+        "Written by `lirl experiment report` from "
+        + ", ".join(f"`{command}`" for command in manifest.commands())
+        + "; trials by code "
         + ", ".join(f"{code} ({n})" for code, n in codes.most_common())
-        + f"; machine {manifest['machine']}; "
+        + f"; machine {manifest.machine}; "
         f"{len(runs)} run(s) of the command, 1-minute load at their start: {loads}."
     )
 

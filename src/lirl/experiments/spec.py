@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import tomllib
+from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
@@ -101,16 +102,7 @@ def load_experiment(name: str) -> Experiment:
     """The experiment of that name; ``all`` holds the others as its parts."""
     data = _read(name)
     if "include" in data:
-        parts = tuple(load_experiment(n) for n in data["include"])
-        return Experiment(
-            name=name,
-            title=data["title"],
-            worlds=tuple(dict.fromkeys(w for p in parts for w in p.worlds)),
-            variants={k: v for p in parts for k, v in p.variants.items()},
-            planners=tuple(dict.fromkeys(x for p in parts for x in p.planners)),
-            parts=parts,
-            ours=tuple(dict.fromkeys(x for p in parts for x in p.ours)),
-        )
+        return _union(name, data["title"], tuple(load_experiment(n) for n in data["include"]))
     experiment = Experiment(
         name=name,
         title=data["title"],
@@ -131,6 +123,30 @@ def load_experiment(name: str) -> Experiment:
         if unknown:
             raise ValueError(f"{name}: claim {claim['id']!r} names no variant {sorted(unknown)}")
     return experiment
+
+
+def load_experiments(names: Iterable[str]) -> Experiment:
+    """The union of the named experiments (one folder's, say ``fig4`` then ``table3``): the
+    experiment itself when it is one, else their parts in ``all``'s order, each once."""
+    named = list(dict.fromkeys(names))
+    if len(named) == 1:
+        return load_experiment(named[0])
+    wanted = {p.name for n in named for p in load_experiment(n).parts or (load_experiment(n),)}
+    parts = tuple(p for p in load_experiment("all").parts if p.name in wanted)
+    short = ", ".join(p.title.split(":")[0] for p in parts)  # "Fig. 4, Table 3"
+    return _union("+".join(named), f"The paper's experiments: {short}", parts)
+
+
+def _union(name: str, title: str, parts: tuple[Experiment, ...]) -> Experiment:
+    return Experiment(
+        name=name,
+        title=title,
+        worlds=tuple(dict.fromkeys(w for p in parts for w in p.worlds)),
+        variants={k: v for p in parts for k, v in p.variants.items()},
+        planners=tuple(dict.fromkeys(x for p in parts for x in p.planners)),
+        parts=parts,
+        ours=tuple(dict.fromkeys(x for p in parts for x in p.ours)),
+    )
 
 
 def load_scale(scale: str) -> dict[str, Any]:

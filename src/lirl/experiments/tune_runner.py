@@ -13,14 +13,14 @@ from __future__ import annotations
 
 import json
 import os
-import platform
 import time
 from functools import partial
 from pathlib import Path
 from typing import Any
 
+from lirl.experiments.manifest import record_run
 from lirl.experiments.spec import load_experiment, load_scale, trials
-from lirl.experiments.trial import code_version, finished, run_trial
+from lirl.experiments.trial import finished, run_trial
 
 PROGRESS_COLUMNS = {"phase": "phase", "step": "env steps", "train_coverage": "train cov",
                     "coverage": "eval cov"}  # fmt: skip
@@ -42,7 +42,7 @@ def run_experiment(
     grid = trials(experiment, scale, seeds)
     out = out.resolve()
     out.mkdir(parents=True, exist_ok=True)
-    _write_manifest(out, name, scale, seeds, [t.id for t in grid])
+    record_run(out, name, scale, seeds, [t.id for t in grid])
     pending = [t.id for t in grid if finished(out / "trials" / t.id) is None]
     if pending:
         _tune(name, scale, seeds, out, pending, address, cpus_per_trial, gpus_per_trial,
@@ -153,20 +153,3 @@ def _trainable(
     trial = next(t for t in trials(load_experiment(name), scale, seeds) if t.id == wanted)
     settings = load_scale(scale)
     run_trial(trial, settings, Path(out) / "trials" / trial.id, report=lambda m: tune.report(m))
-
-
-def _write_manifest(out: Path, name: str, scale: str, seeds: int | None, ids: list[str]) -> None:
-    """What was asked and where it ran; the report's footer reads it."""
-    path = out / "experiment.json"
-    runs = json.loads(path.read_text()).get("runs", []) if path.is_file() else []
-    runs.append({"started": time.strftime("%Y-%m-%d %H:%M:%S"), "load": os.getloadavg()[0],
-                 "code": code_version()})  # fmt: skip
-    manifest = {
-        "experiment": name,
-        "scale": scale,
-        "seeds": seeds,
-        "trials": ids,
-        "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.platform()}",
-        "runs": runs,
-    }
-    path.write_text(json.dumps(manifest, indent=2))

@@ -1,0 +1,76 @@
+"""A folder's manifest names every experiment run into it (lirl.experiments.manifest)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from lirl.experiments.manifest import FILE, read_manifest, record_run
+from lirl.experiments.report import write_report
+from lirl.experiments.spec import load_experiment, load_experiments
+
+
+def _finished(out: Path, trial_id: str, variant: str) -> None:
+    """A finished trial's result, training episodes and evaluations, as `run_trial` leaves them."""
+    folder = out / "trials" / trial_id
+    folder.mkdir(parents=True)
+    result = {"id": trial_id, "variant": variant, "world": "warehouse", "seed": 0}
+    (folder / "result.json").write_text(json.dumps(result))
+    episode = {"coverage": 80.0, "t95_min": None, "path_efficiency": 1.0,
+               "collisions_per_min": 0.5, "curve": [[0.0, 0.0], [1.0, 0.8]]}  # fmt: skip
+    (folder / "run").mkdir()
+    (folder / "run" / "episodes.csv").write_text("step,episode,coverage,seconds\n900,1,0.4,60\n")
+    for mode in ("mean", "sampled"):
+        (folder / f"eval_{mode}.json").write_text(json.dumps({"episodes": [episode] * 2}))
+
+
+def test_a_later_experiment_in_the_same_folder_keeps_the_earlier_in_the_report(
+    tmp_path: Path,
+) -> None:
+    record_run(tmp_path, "fig4", "small", None, ["sac-warehouse-s0"])
+    record_run(tmp_path, "table3", "small", 2, ["no-maer-warehouse-s0"])
+    manifest = read_manifest(tmp_path)
+    assert list(manifest.experiments) == ["fig4", "table3"]
+    assert manifest.trials == ["sac-warehouse-s0", "no-maer-warehouse-s0"]
+    assert [r["experiment"] for r in manifest.runs] == ["fig4", "table3"]
+    _finished(tmp_path, "sac-warehouse-s0", "sac")
+    _finished(tmp_path, "no-maer-warehouse-s0", "no-maer")
+    write_report(tmp_path)
+    text = (tmp_path / "report.md").read_text()
+    assert text.startswith("# The paper's experiments: Fig. 4, Table 3")
+    assert "## Fig. 4" in text and "## Table 3" in text and "## Table 2" not in text
+    assert "2 of 2 trials finished" in text
+    assert (
+        "`lirl experiment run fig4 --scale small`, `lirl experiment run table3 --scale small "
+        "--seeds 2`" in text
+    )
+
+
+def test_a_run_of_another_scale_is_refused_and_the_manifest_kept(tmp_path: Path) -> None:
+    record_run(tmp_path, "fig4", "small", None, ["sac-warehouse-s0"])
+    before = (tmp_path / FILE).read_bytes()
+    with pytest.raises(ValueError, match=r"holds --scale small trials.*run --scale smoke into"):
+        record_run(tmp_path, "table3", "smoke", None, ["no-maer-warehouse-s0"])
+    assert (tmp_path / FILE).read_bytes() == before
+
+
+def test_a_manifest_of_one_experiment_written_before_reads_as_that_experiment(
+    tmp_path: Path,
+) -> None:
+    legacy = {"experiment": "all", "scale": "small", "seeds": None, "trials": ["a", "b"],
+              "machine": "x86_64", "runs": [{"started": "2026-12-22", "load": 1.0}]}  # fmt: skip
+    (tmp_path / FILE).write_text(json.dumps(legacy))
+    manifest = read_manifest(tmp_path)
+    assert manifest.experiments == {"all": ["a", "b"]} and len(manifest.runs) == 1
+    (tmp_path / FILE).write_text('{"scale": "small"')
+    with pytest.raises(ValueError, match="not an experiment manifest"):
+        read_manifest(tmp_path)
+
+
+def test_the_union_of_experiments_is_their_parts_in_alls_order_each_once() -> None:
+    every = tuple(p.name for p in load_experiment("all").parts)
+    assert tuple(p.name for p in load_experiments(["table3", "fig4"]).parts) == ("fig4", "table3")
+    assert tuple(p.name for p in load_experiments(["all", "fig4"]).parts) == every
+    assert load_experiments(["fig5"]).name == "fig5"
