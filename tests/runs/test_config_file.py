@@ -227,3 +227,18 @@ def test_a_start_pose_in_a_wall_is_refused_before_the_run_writes_anything(
         assert main(["train", "--scenario", "office", *pose, "--out", str(out), *extra]) == 2
         assert "start pose (0.00, 0.00) lies inside an obstacle" in capsys.readouterr().err
         assert not out.exists()
+
+
+def test_a_dry_run_refuses_what_a_fresh_run_refuses(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    room = tmp_path / "room.npy"
+    np.save(room, np.pad(np.zeros((40, 40), np.uint8), 1, constant_values=1))
+    world = ["--map", str(room), "--meters-per-pixel", "0.1"]
+    never_learns = ["--set", "learning_starts=50", "--steps", "20"]
+    no_maps = ["--set", f"eval_maps={tmp_path / 'none' / '*.png'}"]
+    for bad, said in ((never_learns, "learning_starts (50) is larger than total_steps (20)"),
+                      (no_maps, "no map files")):  # fmt: skip
+        assert main(["train", *world, *bad, "--dry-run"]) == 2
+        assert said in capsys.readouterr().err
+    assert main(["train", *world, "--dry-run"]) == 0

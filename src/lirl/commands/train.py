@@ -3,8 +3,9 @@
 A new run is a run config (:mod:`lirl.commands.run_options`: the defaults, a
 ``--config`` file or recipe, the common flags, then ``--set``); a resume is the saved
 run's config with what was typed on top, and a setting that would change what a saved
-run learns is refused by name (docs/runs.md). ``--dry-run`` validates and prints the
-resolved config as TOML, which ``--config`` reads back unchanged.
+run learns is refused by name (docs/runs.md). ``--dry-run`` makes a fresh run's checks
+(it trains, its evaluation maps load, its world starts) and prints the resolved config as
+TOML, which ``--config`` reads back unchanged.
 
 LIRL's ablations (Table 3) are config keys: ``--set lirl.maer=false``,
 ``lirl.lim=false``, ``lirl.mspl=false``, ``lirl.fixed_n=5``.
@@ -75,14 +76,14 @@ def run(args: argparse.Namespace) -> int:
     from lirl.learners.divergence import DivergenceError
     from lirl.runs.config_file import write_run_config
     from lirl.runs.errors import CheckpointError, ResumeConflictError
-    from lirl.runs.run_build import check_world
+    from lirl.runs.run_build import check_can_start
     from lirl.runs.run_state import Run
     from lirl.runs.training_loop import train
 
     resume = args.resume is not None
     config = resume_config(args) if resume else new_config(args)
     if args.dry_run:
-        check_world(config)
+        check_can_start(config)
         print(write_run_config(config), end="")
         return 0
     out = args.resume or args.out or Path("runs") / f"{config.agent}-{args.scenario or 'office'}"

@@ -233,7 +233,8 @@ def _claim_best(report: Report, part: Experiment, claim: dict[str, Any]) -> None
         _verdict(report, claim, "inconclusive", "no finished trials to compare")
     elif beaten_by:
         shown = "; ".join(beaten_by[:6]) + ("; …" if len(beaten_by) > 6 else "")
-        _verdict(report, claim, "fails", f"{len(beaten_by)} comparisons go against it: {shown}.")
+        count = "1 comparison goes" if len(beaten_by) == 1 else f"{len(beaten_by)} comparisons go"
+        _verdict(report, claim, "fails", f"{count} against it: {shown}.")
     elif all(o == "holds" for o in outcomes):
         _verdict(report, claim, "holds", "every comparison has its interval clear of the other's.")
     else:

@@ -68,9 +68,7 @@ def build_run(
             with closing(claim_run_dir(out_dir)):  # (refused if another process holds it)
                 recover_aside(out_dir)
         check_new_run(out_dir, overwrite)
-        check_trains(config)
-        check_evaluation_worlds(config)
-        check_world(config)
+        check_can_start(config)
         parts = _parts(config)  # a config or env that fails to build leaves no directory
         if config.init_from is not None:  # and neither do weights that do not fit
             load_initial_weights(parts.agent, config)
@@ -101,6 +99,14 @@ def build_run(
             lock.close()
         raise
     return run
+
+
+def check_can_start(config: RunConfig) -> None:
+    """Everything a fresh run checks of its config before it writes anything, and what
+    ``lirl train --dry-run`` checks: it trains, its evaluation maps load, its world starts."""
+    check_trains(config)
+    check_evaluation_worlds(config)
+    check_world(config)
 
 
 def check_world(config: RunConfig) -> None:
