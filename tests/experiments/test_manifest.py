@@ -18,7 +18,7 @@ def _finished(out: Path, trial_id: str, variant: str) -> None:
     folder.mkdir(parents=True)
     result = {"id": trial_id, "variant": variant, "world": "warehouse", "seed": 0}
     (folder / "result.json").write_text(json.dumps(result))
-    episode = {"coverage": 80.0, "t95_min": None, "path_efficiency": 1.0,
+    episode = {"coverage": 80.0, "end": "stalled", "t95_min": None, "path_efficiency": 1.0,
                "collisions_per_min": 0.5, "curve": [[0.0, 0.0], [1.0, 0.8]]}  # fmt: skip
     (folder / "run").mkdir()
     (folder / "run" / "episodes.csv").write_text("step,episode,coverage,seconds\n900,1,0.4,60\n")
@@ -42,6 +42,7 @@ def test_a_later_experiment_in_the_same_folder_keeps_the_earlier_in_the_report(
     assert text.startswith("# The paper's experiments: Fig. 4, Table 3")
     assert "## Fig. 4" in text and "## Table 3" in text and "## Table 2" not in text
     assert "2 of 2 trials finished" in text
+    assert "| no-maer | sampled actions |" in text and "| 2 stalled |" in text
     assert (
         "`lirl experiment run fig4 --scale small`, `lirl experiment run table3 --scale small "
         "--seeds 2`" in text

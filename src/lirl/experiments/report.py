@@ -40,6 +40,8 @@ METRICS = {  # name → (label, better)
     "collisions_per_min": ("collisions / min", "lower"),
 }
 MODES = {"mean": "mean action", "sampled": "sampled actions", "planner": "planner"}
+ENDS = {"goal": "goal", "collision": "collision", "time_limit": "time cap",
+        "stalled": "stalled", "done": "done", "max_steps": "step cap"}  # fmt: skip
 REFERENCES = ("lirl", "sac")  # drawn beside an experiment's own variants: the paper's claim
 
 
@@ -149,6 +151,12 @@ def write_report(out: Path, html: bool = False) -> list[Path]:
     report.add(f"# {experiment.title}", "")
     report.add(f"Scale **{scale}**: {load_scale(scale)['about']}", "")
     report.add(f"{len(trials.results)} of {len(trials.manifest.trials)} trials finished.", "")
+    report.add(
+        "An evaluation episode ends at the coverage goal, at the time cap, or stalled: nothing "
+        "new covered for the world's stall time, as when a policy circles over covered ground; "
+        "the tables' last column counts each.",
+        "",
+    )
     for part in experiment.parts or (experiment,):
         section = SECTIONS.get(part.name)
         if section is not None:
@@ -191,8 +199,11 @@ def _table2(report: Report, part: Experiment) -> None:
 def _metric_rows(report: Report, part: Experiment, worlds: Iterable[str]) -> None:
     """One row per world, agent and action mode: each metric's pooled mean ± interval, the
     paper's figure in brackets where it gives one (not for sampled actions)."""
-    header = "| map | agent | actions | " + " | ".join(m[0] for m in METRICS.values()) + " |"
-    report.add(header, "|" + "---|" * (3 + len(METRICS)))
+    labels = [m[0] for m in METRICS.values()]
+    report.add(
+        "| map | agent | actions | " + " | ".join(labels) + " | episodes ended |",
+        "|" + "---|" * (4 + len(METRICS)),
+    )
     for world in worlds:
         for agent in [*part.variants, *part.planners]:
             for key in ("mean", "sampled") if agent in part.variants else ("planner",):
@@ -207,10 +218,17 @@ def _metric_rows(report: Report, part: Experiment, worlds: Iterable[str]) -> Non
                     cells.append(
                         cell + (f" [{paper}]" if paper is not None and key != "sampled" else "")
                     )
+                cells.append(_ends(episodes))
                 report.add(
                     f"| {WORLD_NAMES[world]} | {agent} | {MODES[key]} | " + " | ".join(cells) + " |"
                 )
     report.add("")
+
+
+def _ends(episodes: list[dict[str, Any]]) -> str:
+    """How many episodes ended each way, the commonest first: "13 time cap, 2 stalled"."""
+    counts = Counter(ENDS.get(e.get("end", ""), "not recorded") for e in episodes)
+    return ", ".join(f"{n} {end}" for end, n in counts.most_common())
 
 
 def _claim_best(report: Report, part: Experiment, claim: dict[str, Any]) -> None:
