@@ -2,18 +2,13 @@
 # Coverage per hour of wall-clock for one training-loop setting (issue 20 §1).
 #
 # Trains SAC from scratch on the rooms curriculum (benchmarks/curricula/rl_cpp_rooms.toml,
-# rl-cpp robot) in slices of SLICE seconds (--max-seconds, then --resume), and after each
-# slice scores the newest checkpoint on the four held-out rl-cpp maps with the mean action
-# and with sampled actions (one episode each, seed 0, capped at EVAL_STEPS steps). Training
-# and evaluation alternate in this one process, so a run never competes with its own scoring.
-#
-#   benchmarks/loop_per_hour.sh ARM SEED TOTAL_SECONDS OUT_ROOT [lirl train options...]
-#   benchmarks/loop_per_hour.sh default 0 3600 runs/loop
-#   benchmarks/loop_per_hour.sh envs16 0 3600 runs/loop --envs 16 --set update_every=16
-#   benchmarks/loop_per_hour.sh envs32c 0 3600 runs/loop --config fast-cpu-loop
-#
-# Writes OUT_ROOT/ARM-sSEED/{run/,eval_<seconds>_{mean,sampled}.json,slices.csv};
-# benchmarks/loop_per_hour_report.py OUT_ROOT tabulates and plots them.
+# rl-cpp robot) in slices of SLICE seconds of training (the run's total_seconds: training
+# seconds summed over resumes), and after each slice scores the newest checkpoint on the
+# four held-out rl-cpp maps with the mean action and with sampled actions (one episode
+# each, seed 0, capped at EVAL_STEPS steps). Training and evaluation alternate in this one
+# process, so a run never competes with its own scoring. Resumable: run it again after a
+# kill and it goes on from the run's last checkpoint to the same slice boundaries, scoring
+# any slice whose scoring was cut short.
 set -euo pipefail
 arm=$1 seed=$2 total=$3 root=$4
 shift 4
@@ -26,24 +21,32 @@ for name in train_1_4 train_2_7 train_2_8 train_3_6; do
     ln -sf "$(realpath "$MAPS/$name.png")" "$out/held-out/$name.png"
 done
 run="$out/run"
-done_s=0
 [[ -f "$out/slices.csv" ]] || echo "train_seconds,load1,finished_at" > "$out/slices.csv"
+
+evaluate() {  # the newest checkpoint after $1 training seconds, each action mode not yet scored
+    for mode in mean sampled; do
+        json="$out/eval_$1_${mode}.json"
+        [[ -f $json ]] && continue
+        flag=(); [[ $mode == sampled ]] && flag=(--stochastic)
+        lirl eval --agent "$run" --maps "$out/held-out" --meters-per-pixel 0.0375 \
+            --preset rl-cpp --episodes 1 --seed 0 --max-steps "$EVAL_STEPS" --quiet \
+            "${flag[@]}" --json "$json"
+    done
+}
+
+done_s=$(( ($(wc -l < "$out/slices.csv") - 1) * SLICE ))
+(( done_s > 0 )) && evaluate "$done_s"  # killed between a slice and its scoring
 while (( done_s < total )); do
     done_s=$(( done_s + SLICE ))
     if [[ -d "$run/checkpoints" ]]; then
-        lirl train --resume "$run" --max-seconds "$SLICE" --steps 100000000 --no-progress
+        lirl train --resume "$run" --set total_seconds="$done_s" --no-progress
     else
         lirl train --agent sac --map "$MAPS/train_2_8.png" --meters-per-pixel 0.0375 \
             --preset rl-cpp --set curriculum=benchmarks/curricula/rl_cpp_rooms.toml \
             --steps 100000000 --set learning_starts=2000 --set checkpoint_every=20000 \
-            --set eval_every=100000000 --seed "$seed" --max-seconds "$SLICE" --out "$run" \
-            --no-progress "$@"
+            --set eval_every=100000000 --seed "$seed" --set total_seconds="$done_s" \
+            --out "$run" --no-progress "$@"
     fi
     echo "$done_s,$(cut -d' ' -f1 /proc/loadavg),$(date -Is)" >> "$out/slices.csv"
-    for mode in mean sampled; do
-        flag=(); [[ $mode == sampled ]] && flag=(--stochastic)
-        lirl eval --agent "$run" --maps "$out/held-out" --meters-per-pixel 0.0375 \
-            --preset rl-cpp --episodes 1 --seed 0 --max-steps "$EVAL_STEPS" --quiet \
-            "${flag[@]}" --json "$out/eval_${done_s}_${mode}.json"
-    done
+    evaluate "$done_s"
 done

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -9,6 +10,7 @@ import pytest
 
 from lirl.learners.config import EncoderConfig, SACConfig
 from lirl.runs.config import RunConfig
+from lirl.runs.errors import RunDirError
 from lirl.runs.run_build import build_run
 from lirl.runs.training_loop import train
 from tests.learners.test_learning import empty_room
@@ -24,6 +26,19 @@ def test_max_seconds_stops_the_loop_long_before_total_steps(tmp_path: Path) -> N
 def test_max_seconds_must_be_positive() -> None:
     with pytest.raises(ValueError, match="max_seconds"):
         RunConfig(max_seconds=0.0)
+    with pytest.raises(ValueError, match="total_seconds"):
+        RunConfig(total_seconds=-1.0)
+
+
+def test_total_seconds_is_the_runs_budget_over_its_resumes(tmp_path: Path) -> None:
+    """A run that spent its budget is not resumed with it; a larger one trains on."""
+    config = tiny("sac", total_steps=10**9, total_seconds=0.5, checkpoint_every=10**9)
+    first = train(config, tmp_path)
+    assert 0 < first.state.step < 10**9 and first.state.elapsed() >= 0.5
+    with pytest.raises(RunDirError, match="nothing to train; resume it with a larger total_s"):
+        train(config, tmp_path, resume=True)
+    second = train(replace(config, total_seconds=1.0), tmp_path, resume=True)
+    assert second.state.step > first.state.step and second.state.elapsed() >= 1.0
 
 
 def test_mirror_is_refused_on_a_world_without_the_mirror_symmetry(tmp_path: Path) -> None:

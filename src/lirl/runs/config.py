@@ -115,6 +115,9 @@ class RunConfig:
     progress: bool = True
     device: DeviceName = "auto"  # networks and updates; "auto" is CUDA when present
     max_seconds: float | None = None  # wall-clock limit of this call, besides total_steps
+    # The run's training wall-clock in all, summed over the calls that resumed it (its run
+    # state's seconds): a time budget a killed and resumed run keeps, besides total_steps.
+    total_seconds: float | None = None
     mirror: bool = False  # mirror each sampled transition left–right with p = ½ (symmetry.py)
     compile: bool = False  # torch.compile the update's losses (minutes of compiling first)
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
@@ -190,6 +193,8 @@ class RunConfig:
         )
         if self.max_seconds is not None:
             _positive("max_seconds", self.max_seconds)
+        if self.total_seconds is not None:
+            _positive("total_seconds", self.total_seconds)
         _require(
             not (self.mirror and self.agent in LIRL_AGENTS),
             f"--mirror flips sampled rows; {self.agent}'s windows and imagined rows would not "

@@ -202,6 +202,12 @@ def _resume(wanted: RunConfig, out_dir: Path) -> Run:
             f"{out_dir}: the run is at step {step} and the target is {target} steps: "
             f"nothing to train; resume it with a larger --steps (above {step})"
         )
+    budget = run.config.total_seconds
+    if budget is not None and run.state.seconds >= budget:
+        raise RunDirError(
+            f"{out_dir}: the run has trained {run.state.seconds:.0f} s and total_seconds is "
+            f"{budget:g}: nothing to train; resume it with a larger total_seconds"
+        )
     check_trains(run.config)
     check_evaluation_worlds(run.config)
     return run

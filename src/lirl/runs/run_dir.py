@@ -64,6 +64,7 @@ RESUMABLE = frozenset(
         "torch_threads",
         "device",
         "max_seconds",
+        "total_seconds",
         "compile",
         "vectorization",
         "eval_every",

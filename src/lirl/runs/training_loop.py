@@ -3,7 +3,8 @@
 :func:`train` runs SAC, DDPG and LIRL off-policy (:func:`_off_policy`) and PPO on-policy
 (:func:`_on_policy`) on ``n_envs`` lock-stepped environments with one batched
 ``act`` per step (:func:`_collect`), networks on ``config.device``, until
-``total_steps`` or ``max_seconds``. An agent may bring its own batch assembly
+``total_steps``, ``max_seconds`` (this call) or ``total_seconds`` (the run, over its
+resumes). An agent may bring its own batch assembly
 (``make_sampler``; LIRL's MAER + imagination) and hear of each stored step
 (``observe``; LIRL's priorities and memory, Algorithm 1 lines 8–9); the loop is
 the same for all. Training worlds may come from a curriculum, batches may mix in
@@ -48,7 +49,7 @@ from lirl.runs.policy_controller import PolicyController
 from lirl.runs.prior_data import PriorMixSampler
 from lirl.runs.run_build import build_run
 from lirl.runs.run_log import EpisodeCsv, RunLog
-from lirl.runs.run_state import Run, keep_best, save
+from lirl.runs.run_state import Run, RunState, keep_best, save
 from lirl.runs.validation_maps import evaluation_worlds
 from lirl.world.env import CoverageEnv
 
@@ -203,12 +204,17 @@ def _periodic(run: Run, log: RunLog, previous: int) -> None:
 
 
 class _Clock:
-    """The run's wall-clock limit (``max_seconds``), if any."""
+    """The run's wall-clock limits, if any: this call's ``max_seconds`` and the whole run's
+    ``total_seconds`` (its training seconds summed over resumes)."""
 
-    def __init__(self, seconds: float | None) -> None:
+    def __init__(self, config: RunConfig, state: RunState) -> None:
+        seconds = config.max_seconds
         self.end = None if seconds is None else time.monotonic() + seconds
+        self.total, self.state = config.total_seconds, state
 
     def running(self) -> bool:
+        if self.total is not None and self.state.elapsed() >= self.total:
+            return False
         return self.end is None or time.monotonic() < self.end
 
 
@@ -224,7 +230,7 @@ def _off_policy(run: Run, log: RunLog, csv_out: EpisodeCsv) -> None:
     if run.prior is not None and cfg.prior_data is not None:
         sampler = PriorMixSampler(sampler, run.prior, cfg.prior_data.share, state.rng)
     episodes = _Episodes(run, log, csv_out, envs)
-    clock = _Clock(cfg.max_seconds)
+    clock = _Clock(cfg, state)
     try:
         obs, _ = envs.reset(seed=cfg.seed + state.step)
         while state.step < cfg.total_steps and clock.running():
@@ -280,7 +286,7 @@ def _on_policy(run: Run, log: RunLog, csv_out: EpisodeCsv) -> None:
     agent: PPO = run.agent
     envs = make_vector_env(cfg)
     episodes = _Episodes(run, log, csv_out, envs)
-    clock = _Clock(cfg.max_seconds)
+    clock = _Clock(cfg, state)
 
     def counted(reward: np.ndarray, terminated: np.ndarray, done: np.ndarray, infos: Any) -> None:
         state.step += cfg.n_envs
