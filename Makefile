@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test lint bench results-small clean
+.PHONY: install demo test lint bench results-small results-loop clean
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -42,6 +42,11 @@ results-small: $(STAMP)
 	$(BIN)/lirl experiment run all --scale small --out runs/exp/small --cpus-per-trial 1
 	$(BIN)/python benchmarks/export_experiment.py runs/exp/small results/small
 	$(BIN)/lirl experiment report results/small --html
+
+# Issue 20 §1: coverage per hour of the three training-loop settings, 3 seeds × 1 hour each,
+# two runs at a time (about 6 hours on 2 cores; resumable), written to results/loop/.
+results-loop: $(STAMP)
+	PATH="$(CURDIR)/$(BIN):$$PATH" benchmarks/loop_per_hour_all.sh runs/loop 3600 results/loop
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache .mypy_cache .ruff_cache
