@@ -21,7 +21,7 @@ for name in train_1_4 train_2_7 train_2_8 train_3_6; do
     ln -sf "$(realpath "$MAPS/$name.png")" "$out/held-out/$name.png"
 done
 run="$out/run"
-[[ -f "$out/slices.csv" ]] || echo "train_seconds,load1,finished_at" > "$out/slices.csv"
+[[ -f "$out/slices.csv" ]] || echo "train_seconds,env_steps,load1,finished_at" > "$out/slices.csv"
 
 evaluate() {  # the newest checkpoint after $1 training seconds, each action mode not yet scored
     for mode in mean sampled; do
@@ -47,6 +47,8 @@ while (( done_s < total )); do
             --set eval_every=100000000 --seed "$seed" --set total_seconds="$done_s" \
             --out "$run" --no-progress "$@"
     fi
-    echo "$done_s,$(cut -d' ' -f1 /proc/loadavg),$(date -Is)" >> "$out/slices.csv"
+    newest=$(ls "$run/checkpoints" | grep -E '^step_[0-9]+$' | sort | tail -n 1)
+    steps=$((10#${newest#step_}))  # the checkpoint the slice ended with
+    echo "$done_s,$steps,$(cut -d' ' -f1 /proc/loadavg),$(date -Is)" >> "$out/slices.csv"
     evaluate "$done_s"
 done

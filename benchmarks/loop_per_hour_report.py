@@ -1,6 +1,6 @@
 """Coverage per hour of the loop settings that benchmarks/loop_per_hour.sh trained (issue 20 §1).
 
-Reads ROOT/ARM-sSEED/{slices.csv, eval_<seconds>_{mean,sampled}.json, run/episodes.csv}.
+Reads ROOT/ARM-sSEED/{slices.csv, eval_<seconds>_{mean,sampled}.json}.
 A seed's figure after a slice is its mean coverage of the held-out maps; an arm's is the
 mean ± 95 % interval (Student t) over its seeds. Writes ``table.md`` (each arm after each
 slice: env steps reached, both action modes, the 1-minute loads at the slices' ends, and
@@ -29,19 +29,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 MODES = ("mean", "sampled")
 
 
-def step_at(episodes: list[dict[str, str]], seconds: float) -> int:
-    """Env steps the run had made after ``seconds`` of training (its episodes' clock)."""
-    steps = [int(r["step"]) for r in episodes if float(r["seconds"]) <= seconds]
-    return max(steps, default=0)
-
-
 def read_seed(folder: Path) -> dict[int, dict[str, float]]:
     """Per slice end (training seconds): env steps, load, and each scored mode's coverage."""
-    episodes = list(csv.DictReader((folder / "run" / "episodes.csv").open()))
     found: dict[int, dict[str, float]] = {}
     for row in csv.DictReader((folder / "slices.csv").open()):
         seconds = int(row["train_seconds"])
-        point = {"steps": float(step_at(episodes, seconds)), "load": float(row["load1"])}
+        point = {"steps": float(row["env_steps"]), "load": float(row["load1"])}
         for mode in MODES:
             path = folder / f"eval_{seconds}_{mode}.json"
             if path.is_file():
@@ -82,6 +75,8 @@ def leader(arms: dict[str, list[dict[int, dict[str, float]]]], mode: str) -> str
     if not scored:
         return f"{mode}: not scored at {seconds / 60:.0f} min"
     best = max(scored, key=lambda arm: scored[arm].mean)
+    if len(scored) == 1:
+        return f"{mode}: {best} is the only setting scored at {seconds / 60:.0f} min"
     low = scored[best].mean - scored[best].ci95
     clear = all(s.n > 1 and s.mean + s.ci95 < low for arm, s in scored.items() if arm != best)
     verdict = "intervals clear of every other arm's" if clear else "intervals overlap: not settled"
