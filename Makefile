@@ -4,7 +4,8 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test lint bench results-small results-loop clean
+.PHONY: install demo test lint bench results-small results-loop results-rooms-choice \
+	results-office-collision clean
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -44,9 +45,21 @@ results-small: $(STAMP)
 	$(BIN)/lirl experiment report results/small --html
 
 # Issue 20 §1: coverage per hour of the three training-loop settings, 3 seeds × 1 hour each,
-# two runs at a time (about 6 hours on 2 cores; resumable), written to results/loop/.
+# two runs at a time (9 hours of training in all, so 4.5 or more on 2 cores; resumable),
+# written to results/loop/.
 results-loop: $(STAMP)
 	PATH="$(CURDIR)/$(BIN):$$PATH" benchmarks/loop_per_hour_all.sh runs/loop 3600 results/loop
+
+# Issue 20 §2, choosing the rooms fine-tune's checkpoint on a validation split: 3 seeds,
+# scored on the twelve held-out maps (resumable).
+results-rooms-choice: $(STAMP)
+	PATH="$(CURDIR)/$(BIN):$$PATH" benchmarks/rooms_checkpoint_choice_all.sh runs/rooms-choice \
+		350000 results/rooms-choice
+
+# Issue 20 §3: the office fine-tune under four collision terms, 3 seeds each (resumable).
+results-office-collision: $(STAMP)
+	PATH="$(CURDIR)/$(BIN):$$PATH" benchmarks/office_collision_all.sh runs/office-collision \
+		350000 results/office-collision
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache .mypy_cache .ruff_cache

@@ -11,20 +11,11 @@
 # Resumable: run it again after a kill; each run goes on from its last checkpoint.
 set -euo pipefail
 root=$1 seconds=${2:-3600} report=${3:-results/loop}
-mkdir -p "$root"
-arm_options() {
-    case $1 in
-        default) ;;
-        envs16) echo "--envs 16 --set update_every=16" ;;
-        envs32c) echo "--config fast-cpu-loop" ;;
-    esac
-}
-export -f arm_options
+declare -A options=([default]="" [envs16]="--envs 16 --set update_every=16"
+                    [envs32c]="--config fast-cpu-loop")
 for seed in 0 1 2; do
     for arm in default envs16 envs32c; do
-        echo "$arm $seed"
+        echo "benchmarks/loop_per_hour.sh $arm $seed $seconds $root ${options[$arm]}"
     done
-done | xargs -P 2 -L 1 bash -c \
-    'benchmarks/loop_per_hour.sh "$0" "$1" '"$seconds"' '"$root"' $(arm_options "$0") \
-        > '"$root"'/"$0-s$1.log" 2>&1'
+done | benchmarks/two_at_a_time.sh "$root/logs"
 python benchmarks/loop_per_hour_report.py "$root" --out "$report"

@@ -23,7 +23,8 @@
 # one canonical office episode per action mode.
 #
 # Writes OUT_ROOT/ARM-sSEED/{run/,office_{mean,sampled}.json,variants_{mean,sampled}.csv,
-# critic_{mean,sampled}.json}.
+# critic_{mean,sampled}.json}. Resumable: run it again after a kill (the training goes on
+# from its last checkpoint; a finished evaluation is not redone).
 set -euo pipefail
 arm=$1 seed=$2 root=$3 steps=${4:-350000}
 case $arm in
@@ -37,30 +38,41 @@ out="$root/$arm-s$seed"
 run="$out/run"
 cap=(); [[ -n ${EVAL_STEPS:-} ]] && cap=(--max-steps "$EVAL_STEPS")
 mkdir -p "$out"
-if [[ -d "$run/checkpoints" ]]; then
+if [[ -f "$out/trained" ]]; then
+    :  # a rerun after the training ended: only what is left of the scoring
+elif [[ -d "$run/checkpoints" ]]; then
     lirl train --resume "$run" --no-progress
 else
     lirl train --config rooms-fine-tune --scenario office --preset rl-cpp-large \
         --set curriculum=benchmarks/curricula/office_variants.toml --steps "$steps" \
         --seed "$seed" --out "$run" --no-progress "${term[@]}"
 fi
+touch "$out/trained"
+
+once() {  # run "$@" (which writes $1.part) unless $1 exists, then give it its name
+    local file=$1; shift
+    [[ -f $file ]] && return 0
+    "$@"
+    mv "$file.part" "$file"
+}
 for mode in mean sampled; do
     flag=(); [[ $mode == sampled ]] && flag=(--stochastic)
-    lirl eval --agent "$run" --scenario office --preset rl-cpp-large --episodes 5 --seed 0 \
-        --quiet "${flag[@]}" "${cap[@]}" --json "$out/office_${mode}.json"
+    file="$out/office_${mode}.json"
+    once "$file" lirl eval --agent "$run" --scenario office --preset rl-cpp-large --episodes 5 \
+        --seed 0 --quiet "${flag[@]}" "${cap[@]}" --json "$file.part"
     echo "map_seed,coverage,collisions_per_min" > "$out/variants_${mode}.csv"
     for map_seed in $(seq 9001 9010); do
-        lirl eval --agent "$run" --scenario office --preset rl-cpp-large --episodes 1 \
-            --seed 0 --set map_seed="$map_seed" --quiet "${flag[@]}" "${cap[@]}" \
-            --json "$out/variant_${map_seed}_${mode}.json"
-        python - "$out/variant_${map_seed}_${mode}.json" "$map_seed" \
-            >> "$out/variants_${mode}.csv" <<'EOF'
+        file="$out/variant_${map_seed}_${mode}.json"
+        once "$file" lirl eval --agent "$run" --scenario office --preset rl-cpp-large \
+            --episodes 1 --seed 0 --set map_seed="$map_seed" --quiet "${flag[@]}" "${cap[@]}" \
+            --json "$file.part"
+        python - "$file" "$map_seed" >> "$out/variants_${mode}.csv" <<'EOF'
 import json, sys
 summary = json.load(open(sys.argv[1]))["summary"]
 print(f"{sys.argv[2]},{summary['coverage']['mean']:.2f},{summary['collisions_per_min']['mean']:.3f}")
 EOF
     done
-    python benchmarks/critic_standstill.py --agent "$run" --scenario office \
-        --preset rl-cpp-large --episodes 1 --seed 0 "${flag[@]}" "${cap[@]}" \
-        --json "$out/critic_${mode}.json"
+    file="$out/critic_${mode}.json"
+    once "$file" python benchmarks/critic_standstill.py --agent "$run" --scenario office \
+        --preset rl-cpp-large --episodes 1 --seed 0 "${flag[@]}" "${cap[@]}" --json "$file.part"
 done

@@ -13,7 +13,8 @@
 #   benchmarks/rooms_checkpoint_choice.sh 0 runs/rooms-choice
 #   python benchmarks/corpus_table.py runs/rooms-choice/s0/{best,final}/*.json
 #
-# Writes OUT_ROOT/sSEED/{validation/,run/,best/,final/}. Resumable: run it again after a kill.
+# Writes OUT_ROOT/sSEED/{validation/,run/,best/,final/}. Resumable: run it again after a kill
+# (the training goes on from its last checkpoint; a finished scoring is not redone).
 set -euo pipefail
 seed=$1 root=$2 steps=${3:-350000}
 MAPS=${MAPS:-../shared/maps/rl-cpp}
@@ -23,7 +24,9 @@ mkdir -p "$out/validation"
 for name in train_1_3 train_2_6 train_3_5; do
     ln -sf "$(realpath "$MAPS/$name.png")" "$out/validation/$name.png"
 done
-if [[ -d "$run/checkpoints" ]]; then
+if [[ -f "$out/trained" ]]; then
+    :  # a rerun after the training ended: only what is left of the scoring
+elif [[ -d "$run/checkpoints" ]]; then
     lirl train --resume "$run" --no-progress
 else
     lirl train --config rooms-fine-tune --map "$MAPS/train_2_1.png" --meters-per-pixel 0.0375 \
@@ -31,5 +34,6 @@ else
         --set eval_maps="$out/validation" --steps "$steps" --seed "$seed" --out "$run" \
         --no-progress
 fi
+touch "$out/trained"
 benchmarks/escape_when_stuck.sh "$out/best" "$run/checkpoints/best"
 benchmarks/escape_when_stuck.sh "$out/final" "$run"

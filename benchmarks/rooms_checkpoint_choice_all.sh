@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Issue 20 §2's checkpoint-choice arm whole: benchmarks/rooms_checkpoint_choice.sh for seeds
+# 0-2, two at a time, then one table of the chosen and the final checkpoints on the twelve
+# held-out maps (both action modes, with and without the escape rules) in REPORT_DIR.
+#
+#   benchmarks/rooms_checkpoint_choice_all.sh ROOT [STEPS] [REPORT_DIR]
+#   benchmarks/rooms_checkpoint_choice_all.sh runs/rooms-choice 350000 results/rooms-choice
+#
+# Resumable: run it again after a kill.
+set -euo pipefail
+root=$1 steps=${2:-350000} report=${3:-results/rooms-choice}
+for seed in 0 1 2; do
+    echo "benchmarks/rooms_checkpoint_choice.sh $seed $root $steps"
+done | benchmarks/two_at_a_time.sh "$root/logs"
+mkdir -p "$report"
+python benchmarks/corpus_table.py "$root"/s*/{best,final}/*.json > "$report/table.md"
