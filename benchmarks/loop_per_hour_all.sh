@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Issue 20 §1 whole: the three loop settings × 3 seeds, SECONDS of training each, two runs at
-# a time with one thread each (the same for every arm), then their report.
+# Issue 20 §1 whole: the three loop settings × 3 seeds, SECONDS of training each, JOBS runs at
+# a time (default 2, benchmarks/job_queue.sh) with one thread each, then their report.
 #   default   the run config's loop (2 envs, an update round every 2 env steps)
 #   envs16    16 envs, a round every 16 steps (the sac-rooms recipe's loop)
 #   envs32c   32 envs, a round every 32 steps, compiled (the fast-cpu-loop recipe)
@@ -17,5 +17,5 @@ for seed in 0 1 2; do
     for arm in default envs16 envs32c; do
         echo "benchmarks/loop_per_hour.sh $arm $seed $seconds $root ${options[$arm]}"
     done
-done | benchmarks/two_at_a_time.sh "$root/logs"
+done | benchmarks/job_queue.sh "$root/logs"
 python benchmarks/loop_per_hour_report.py "$root" --out "$report"

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Issue 20 §3 whole: the four collision terms × 3 seeds (benchmarks/office_collision_arms.sh),
-# two runs at a time, then their table in REPORT_DIR/table.md.
+# JOBS runs at a time (default 2, benchmarks/job_queue.sh), then their table in
+# REPORT_DIR/table.md.
 #
 #   benchmarks/office_collision_all.sh ROOT [STEPS] [REPORT_DIR]
 #   benchmarks/office_collision_all.sh runs/office-collision 350000 results/office-collision
@@ -12,6 +13,6 @@ for seed in 0 1 2; do
     for arm in penalty ends share free; do
         echo "benchmarks/office_collision_arms.sh $arm $seed $root $steps"
     done
-done | benchmarks/two_at_a_time.sh "$root/logs"
+done | benchmarks/job_queue.sh "$root/logs"
 mkdir -p "$report"
 python benchmarks/office_collision_table.py "$root" > "$report/table.md"

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Issue 20 §2's checkpoint-choice arm whole: benchmarks/rooms_checkpoint_choice.sh for seeds
-# 0-2, two at a time, then one table of the chosen and the final checkpoints on the twelve
-# held-out maps (both action modes, with and without the escape rules) in REPORT_DIR.
+# 0-2, JOBS at a time (default 2, benchmarks/job_queue.sh), then one table of the chosen and
+# the final checkpoints on the twelve held-out maps (both action modes, with and without the
+# escape rules) in REPORT_DIR.
 #
 #   benchmarks/rooms_checkpoint_choice_all.sh ROOT [STEPS] [REPORT_DIR]
 #   benchmarks/rooms_checkpoint_choice_all.sh runs/rooms-choice 350000 results/rooms-choice
@@ -11,6 +12,6 @@ set -euo pipefail
 root=$1 steps=${2:-350000} report=${3:-results/rooms-choice}
 for seed in 0 1 2; do
     echo "benchmarks/rooms_checkpoint_choice.sh $seed $root $steps"
-done | benchmarks/two_at_a_time.sh "$root/logs"
+done | benchmarks/job_queue.sh "$root/logs"
 mkdir -p "$report"
 python benchmarks/corpus_table.py "$root"/s*/{best,final}/*.json > "$report/table.md"
