@@ -509,7 +509,9 @@ def _fig5(report: Report, part: Experiment) -> None:
     for claim in part.claims:
         a, b = kept.get(claim["agent"]), kept.get(claim["against"])
         if a is None or b is None:
-            _verdict(report, claim, "inconclusive", "an agent's trials are missing")
+            absent = [x for x in (claim["agent"], claim["against"]) if x not in kept]
+            reason = f"no finished trial of {' or '.join(absent)} with the changes yet."
+            _verdict(report, claim, "inconclusive", reason)
             continue
         outcome = compare(a, b, "higher")
         _verdict(
