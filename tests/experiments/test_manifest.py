@@ -75,3 +75,29 @@ def test_the_union_of_experiments_is_their_parts_in_alls_order_each_once() -> No
     assert tuple(p.name for p in load_experiments(["table3", "fig4"]).parts) == ("fig4", "table3")
     assert tuple(p.name for p in load_experiments(["all", "fig4"]).parts) == every
     assert load_experiments(["fig5"]).name == "fig5"
+
+
+def test_status_names_each_trials_state_from_the_folder_alone(tmp_path: Path) -> None:
+    from lirl.experiments.status import folder_status, status_text
+    from lirl.runs.config import RunConfig
+    from lirl.runs.config_file import write_run_config
+
+    ids = ["done-s0", "halfway-s0", "fresh-s0", "spiral-stc-office", "later-s0"]
+    record_run(tmp_path, "table2", "small", None, ids)
+    _finished(tmp_path, "done-s0", "sac")
+    for trial_id, step in (("halfway-s0", 500), ("fresh-s0", None)):
+        folder = tmp_path / "trials" / trial_id
+        (folder / "run" / "checkpoints").mkdir(parents=True)
+        (folder / "run.toml").write_text(write_run_config(RunConfig(total_steps=1000)))
+        if step is not None:
+            (folder / "run" / "checkpoints" / f"step_{step:010d}").mkdir()
+    (tmp_path / "trials" / "spiral-stc-office").mkdir()
+    states = {t.id: t.text() for t in folder_status(tmp_path)}
+    assert states == {
+        "done-s0": "finished",
+        "halfway-s0": "under way: 500 of 1,000 env steps",
+        "fresh-s0": "under way: no checkpoint",
+        "spiral-stc-office": "under way: evaluating",
+        "later-s0": "not started",
+    }
+    assert "1 finished, 3 under way, 1 not started" in status_text(tmp_path)

@@ -2,7 +2,8 @@
 
 ``lirl experiment run NAME --scale S`` runs an experiment's grid (``table2``, ``fig4``,
 ``fig5``, ``table3`` or ``all``) and can be killed and run again to resume;
-``lirl experiment report DIR`` writes its tables and figures beside the paper's.
+``lirl experiment report DIR`` writes its tables and figures beside the paper's;
+``lirl experiment status DIR`` says which trials finished and how far the others are.
 """
 
 from __future__ import annotations
@@ -34,6 +35,11 @@ def add_parser(subparsers: Any) -> None:
     report.add_argument("out", type=Path, help="the folder `lirl experiment run` wrote")
     report.add_argument("--html", action="store_true", help="also one self-contained report.html")
     report.set_defaults(func=run_report)
+    status = actions.add_parser(
+        "status", help="which trials of a run folder finished, which are under way and how far"
+    )
+    status.add_argument("out", type=Path, help="the folder `lirl experiment run` writes")
+    status.set_defaults(func=run_status)
 
 
 def run_run(args: argparse.Namespace) -> int:
@@ -61,4 +67,11 @@ def run_report(args: argparse.Namespace) -> int:
 
     for path in write_report(args.out, html=args.html):
         print(path)
+    return 0
+
+
+def run_status(args: argparse.Namespace) -> int:
+    from lirl.experiments.status import status_text
+
+    print(status_text(args.out))
     return 0

@@ -90,19 +90,20 @@ def _train(trial: Trial, run_dir: Path, report: Report, chunks: int) -> dict[str
     targets = sorted({max(first, round(total * (k + 1) / chunks)) for k in range(chunks)})
     run = None
     for target in targets:
-        reached = _trained_to(run_dir)
+        reached = trained_to(run_dir)
         if reached >= target:
             continue  # a resumed trial skips the legs it finished
         config = replace(trial.config, total_steps=target, progress=False)
         # No checkpoint yet (a kill before the first): a new start replaces what is there.
         run = train(config, run_dir, resume=reached > 0)
         report({"phase": "train", "step": run.state.step, "train_coverage": _recent(run_dir)})
-    steps = _trained_to(run_dir)
+    steps = trained_to(run_dir)
     seconds = run.state.seconds if run is not None else _saved_seconds(run_dir)
     return {"env_steps": steps, "train_seconds": seconds, "steps_per_s": steps / max(seconds, 1e-9)}
 
 
-def _trained_to(run_dir: Path) -> int:
+def trained_to(run_dir: Path) -> int:
+    """The env steps of the newest checkpoint in ``run_dir`` (0: none yet)."""
     steps = [step_of(p) or 0 for p in list_checkpoints(run_dir)] if run_dir.is_dir() else []
     return max(steps, default=0)
 
