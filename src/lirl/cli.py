@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import warnings
 from typing import Any, NoReturn
@@ -61,6 +62,9 @@ def main(argv: list[str] | None = None) -> int:
         except (ValueError, FileNotFoundError) as error:
             print(f"lirl {args.command}: error: {_one_line(str(error))}", file=sys.stderr)
             return 2
+        except BrokenPipeError:  # `lirl … | head` closed the pipe: stop quietly, as cat does
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no flush error
+            return 141
 
 
 if __name__ == "__main__":
