@@ -8,7 +8,7 @@ from pathlib import Path
 QUEUE = Path(__file__).resolve().parents[1] / "benchmarks" / "job_queue.sh"
 
 
-def test_every_command_runs_with_its_own_log_and_a_failure_fails_the_queue(tmp_path: Path) -> None:
+def test_each_command_gets_its_own_log_and_a_failure_fails_the_queue(tmp_path: Path) -> None:
     marks = tmp_path / "marks"
     commands = [f"echo 'run {n}' && touch {marks}-{n}" for n in range(3)] + ["exit 3"]
     done = subprocess.run(["bash", str(QUEUE), str(tmp_path / "logs")],
