@@ -8,7 +8,10 @@
 # each, seed 0, capped at EVAL_STEPS steps). Training and evaluation alternate in this one
 # process, so a run never competes with its own scoring. Resumable: run it again after a
 # kill and it goes on from the run's last checkpoint to the same slice boundaries, scoring
-# any slice whose scoring was cut short.
+# any slice whose scoring was cut short. A run checkpoints only at its slices' ends, so
+# every setting pays the same checkpoint cost per hour (a checkpoint holds the replay, up to
+# 1.3 GB: every 20,000 steps it would cost the 480-steps/s loop 15 times what it costs the
+# default one), and a kill loses at most one slice of training, not its accounting.
 set -euo pipefail
 arm=$1 seed=$2 total=$3 root=$4
 shift 4
@@ -43,7 +46,7 @@ while (( done_s < total )); do
     else
         lirl train --agent sac --map "$MAPS/train_2_8.png" --meters-per-pixel 0.0375 \
             --preset rl-cpp --set curriculum=benchmarks/curricula/rl_cpp_rooms.toml \
-            --steps 100000000 --set learning_starts=2000 --set checkpoint_every=20000 \
+            --steps 100000000 --set learning_starts=2000 --set checkpoint_every=1000000000 \
             --set eval_every=100000000 --seed "$seed" --set total_seconds="$done_s" \
             --out "$run" --no-progress "$@"
     fi
