@@ -9,14 +9,20 @@
 # checkpoint and the final one on the twelve held-out maps, both action modes, with and
 # without the escape rules.
 #
-#   benchmarks/rooms_checkpoint_choice.sh SEED OUT_ROOT [STEPS]
+#   benchmarks/rooms_checkpoint_choice.sh SEED OUT_ROOT [STEPS [lirl train options...]]
 #   benchmarks/rooms_checkpoint_choice.sh 0 runs/rooms-choice
 #   python benchmarks/corpus_table.py runs/rooms-choice/s0/{best,final}/*.json
+#
+# Options after STEPS go to the fine-tune, so a further lever of §2 runs on the same
+# validation split, one change per arm, into its own OUT_ROOT: for a narrower policy, whose
+# mean action is closer to the actions it trained with,
+#   benchmarks/rooms_checkpoint_choice.sh 0 runs/rooms-entropy4 350000 --set sac.target_entropy=-4
 #
 # Writes OUT_ROOT/sSEED/{validation/,run/,best/,final/}. Resumable: run it again after a kill
 # (the training goes on from its last checkpoint; a finished scoring is not redone).
 set -euo pipefail
 seed=$1 root=$2 steps=${3:-350000}
+shift $(( $# < 3 ? $# : 3 ))
 MAPS=${MAPS:-../shared/maps/rl-cpp}
 out="$root/s$seed"
 run="$out/run"
@@ -32,7 +38,7 @@ else
     lirl train --config rooms-fine-tune --map "$MAPS/train_2_1.png" --meters-per-pixel 0.0375 \
         --preset rl-cpp --set curriculum=benchmarks/curricula/rl_cpp_maps_split.toml \
         --set eval_maps="$out/validation" --steps "$steps" --seed "$seed" --out "$run" \
-        --no-progress
+        --no-progress "$@"
 fi
 touch "$out/trained"
 benchmarks/escape_when_stuck.sh "$out/best" "$run/checkpoints/best"
