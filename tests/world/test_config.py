@@ -33,6 +33,7 @@ from lirl.world.scenarios import scenario_config
         (lambda: ObservationConfig(scale_factor=1), "observation.scale_factor"),
         (lambda: ObservationConfig(cells_per_pixel=0), "observation.cells_per_pixel"),
         (lambda: RewardConfig(tv_weight=-1.0), "reward.tv_weight"),
+        (lambda: RewardConfig(stall_after=0.0), "reward.stall_after"),
         (lambda: EpisodeConfig(goal_coverage=1.5), "episode.goal_coverage"),
         (lambda: EpisodeConfig(dt=0.0), "episode.dt"),
         (lambda: EnvConfig(scenario="moon"), "scenario"),

@@ -141,6 +141,21 @@ def test_a_penalty_share_costs_the_same_share_of_any_rooms_area_reward(
     assert everything > (100 if rows == 60 else 40)  # the larger room costs more per collision
 
 
+def test_the_stall_penalty_starts_after_stall_after_seconds_without_new_coverage(
+    room_file: Path,
+) -> None:
+    config = small_config(room_file, reward=RewardConfig(stall_penalty=0.25, stall_after=1.0))
+    env = CoverageEnv(config)
+    env.reset(seed=0, options={"start_pose": (2.05, 3.05, 0.0)})
+    still, ahead = np.zeros(2, dtype=np.float32), np.array([1.0, 0.0], dtype=np.float32)
+    stall = [env.step(still)[4]["reward_stall"] for _ in range(3)]  # 0.5, 1.0, 1.5 s
+    assert stall == [0.0, -0.25, -0.25]
+    _, total, _, _, info = env.step(ahead)  # new ground: no penalty on the step that finds it
+    assert info["new_area"] > 0 and info["reward_stall"] == 0.0
+    assert total == pytest.approx(info["reward_area"] + info["reward_tv"])
+    assert env.step(still)[4]["reward_stall"] == 0.0  # the clock restarted at the new ground
+
+
 def test_a_world_that_ends_on_collision_terminates_there(room_file: Path) -> None:
     from dataclasses import replace
 

@@ -187,7 +187,7 @@ class ObservationConfig:
 
 @dataclass(frozen=True)
 class RewardConfig:
-    """Weights of R = λ_area·R_area + λ_TV·R_TV − collision − step (§3.1.3).
+    """Weights of R = λ_area·R_area + λ_TV·R_TV − collision − step (§3.1.3), − stall (ours).
 
     λ_TV = 0.5 keeps |R_TV| below |R_area| on average: driving straight into
     unknown area earns 1 − 0.5, driving along a covered lane earns 1, and
@@ -202,6 +202,11 @@ class RewardConfig:
     # map holds (R_area summed over its reachable area), instead of collision_penalty, so
     # a collision costs the same share on a 5 m room and on a 50 m office.
     collision_penalty_share: float | None = None
+    # Ours (issue 20 §2): this much per step once nothing new has been covered for
+    # stall_after seconds, so a policy circling over covered ground pays for it instead of
+    # earning a free zero until the stall limit ends the episode.
+    stall_penalty: float = 0.0
+    stall_after: float = 30.0
 
     def __post_init__(self) -> None:
         _positive("reward.area_weight", self.area_weight)
@@ -210,6 +215,8 @@ class RewardConfig:
         _non_negative("reward.step_penalty", self.step_penalty)
         if self.collision_penalty_share is not None:
             _non_negative("reward.collision_penalty_share", self.collision_penalty_share)
+        _non_negative("reward.stall_penalty", self.stall_penalty)
+        _positive("reward.stall_after", self.stall_after)
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,7 @@ from lirl.world.scenarios import scenario_config
 from lirl.world.state import World, map_facts
 
 Observation = dict[str, Any]
-REWARD_TERMS = ("reward_area", "reward_tv", "reward_collision", "reward_step")
+REWARD_TERMS = ("reward_area", "reward_tv", "reward_collision", "reward_step", "reward_stall")
 
 
 class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
@@ -139,20 +139,23 @@ class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
             * world.cell_size
             / (2.0 * robot.max_linear_speed * dt)
         )
+        if outcome.new_cells > 0:
+            self._last_progress_time = world.sim_time
+        stalled_for = world.sim_time - self._last_progress_time
         rewards = {
             "reward_area": r_area,
             "reward_tv": r_tv,
             "reward_collision": -self._collision_penalty if outcome.collided else 0.0,
             "reward_step": -reward.step_penalty,
+            "reward_stall": -reward.stall_penalty
+            if stalled_for >= reward.stall_after - 1e-9
+            else 0.0,
         }
-        if outcome.new_cells > 0:
-            self._last_progress_time = world.sim_time
         terminated = world.coverage >= episode.goal_coverage or (
             episode.end_on_collision and outcome.collided
         )
         truncated = not terminated and (
-            world.sim_time >= self._max_time - 1e-9
-            or world.sim_time - self._last_progress_time >= episode.max_stall_time - 1e-9
+            world.sim_time >= self._max_time - 1e-9 or stalled_for >= episode.max_stall_time - 1e-9
         )
         info = self._info(outcome.collided, new_area, rewards)
         return self._observation(), sum(rewards.values()), terminated, truncated, info
