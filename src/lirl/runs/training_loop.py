@@ -8,10 +8,10 @@ resumes). An agent may bring its own batch assembly (``make_sampler``; LIRL's MA
 imagination) and hear of each stored step (``observe``; LIRL's priorities and memory,
 Algorithm 1 lines 8–9); the loop is the same for all. Training worlds may come from a
 curriculum, batches may mix in planner transitions (prior data), and a DAgger warm start
-may train the actor first (docs/training.md). The machinery lives once around them: TensorBoard and a progress bar
-(:class:`~lirl.runs.run_log.RunLog`), periodic evaluation, atomic
-checkpoints that hold everything a resume needs (networks, optimisers,
-replay, RNG states, counters, config), and a clear stop on a NaN loss.
+may train the actor first (docs/training.md). The machinery lives once around them:
+TensorBoard and a progress bar (:class:`~lirl.runs.run_log.RunLog`), periodic evaluation,
+atomic checkpoints that hold everything a resume needs (networks, optimisers, replay, RNG
+states, counters, config), and a clear stop on a NaN loss.
 
 Resuming restores the agent, replay, counters and RNG streams exactly; the
 environments are reset (seeded by the step counter), since a mid-episode
