@@ -152,3 +152,16 @@ def _exit_code(argv: list[str]) -> int | str | None:
         return main(argv)
     except SystemExit as exit_:
         return exit_.code
+
+
+def test_a_pipe_closed_by_its_reader_ends_the_command_quietly(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`lirl config show | head -1`: the reader has gone, so the rest is dropped, no trace."""
+    import os
+
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    with capsys.disabled(), os.fdopen(write_end, "w") as closed:
+        monkeypatch.setattr("sys.stdout", closed)
+        assert main(["config", "show", "--agent", "sac"]) == 141

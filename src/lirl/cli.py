@@ -58,7 +58,9 @@ def main(argv: list[str] | None = None) -> int:
     with warnings.catch_warnings():  # restores the caller's warning display afterwards
         warnings.showwarning = _show_warning
         try:
-            return int(args.func(args) or 0)
+            code = int(args.func(args) or 0)
+            sys.stdout.flush()  # a pipe closed by its reader shows here, not at exit
+            return code
         except (ValueError, FileNotFoundError) as error:
             print(f"lirl {args.command}: error: {_one_line(str(error))}", file=sys.stderr)
             return 2
