@@ -45,7 +45,8 @@ results-small: $(STAMP)
 	$(BIN)/lirl experiment report results/small --html
 
 # Issue 20 §1: coverage per hour of the three training-loop settings, 3 seeds × 1 hour each,
-# two runs at a time (JOBS=1: one), so 4.5 hours or more on 2 cores; resumable; written to
+# two runs at a time (JOBS=1: one), so 4.5 hours or more on 2 cores; resumable, and the runs
+# another machine finished (kept in results/loop/runs) are not trained again; written to
 # results/loop/.
 results-loop: $(STAMP)
 	PATH="$(CURDIR)/$(BIN):$$PATH" benchmarks/loop_per_hour_all.sh runs/loop 3600 results/loop
