@@ -99,3 +99,28 @@ def test_a_claim_that_does_not_hold_carries_its_caveat_and_one_that_holds_does_n
         assert (
             "Why it might not (a reading, not a test): the model is young." in report.markdown()
         ) == shown
+
+
+def test_a_best_claim_is_checked_in_both_action_modes(tmp_path: Path) -> None:
+    from lirl.experiments.report import _claim_best
+    from lirl.experiments.spec import Experiment
+
+    claim = {"text": "A beats everyone", "kind": "best", "agent": "a"}
+    part = Experiment(
+        name="table2",
+        title="",
+        worlds=("warehouse",),
+        variants={"a": {}, "b": {}},
+        claims=(claim,),
+    )
+    ahead_in_mean_only = {
+        ("a", "mean"): [80, 82, 84],
+        ("b", "mean"): [40, 42, 44],
+        ("a", "sampled"): [60, 61, 62],
+        ("b", "sampled"): [90, 91, 92],
+    }
+    report = Report(_experiment(tmp_path, ahead_in_mean_only), tmp_path / "figures")
+    _claim_best(report, part, claim)
+    text = report.markdown()
+    assert "Does not hold at this scale: 1 comparison goes against it: " in text
+    assert "b on Map2 (coverage %, sampled actions)." in text

@@ -16,6 +16,7 @@ inconclusive otherwise.
 from __future__ import annotations
 
 import base64
+import itertools
 import json
 import math
 from collections import Counter
@@ -232,21 +233,23 @@ def _ends(episodes: list[dict[str, Any]]) -> str:
 
 
 def _claim_best(report: Report, part: Experiment, claim: dict[str, Any]) -> None:
+    """``agent`` against every other agent on every world and metric, in each action mode
+    (a learned agent in the same mode, a planner as it runs), so a claim holds only where
+    it holds with the mean action and with sampled actions."""
     agent, trials = claim["agent"], report.trials
     outcomes: list[str] = []
     beaten_by: list[str] = []
-    for world in part.worlds:
-        mine = trials.pooled(agent, world, "mean")
+    for world, mode in itertools.product(part.worlds, ("mean", "sampled")):
+        mine = trials.pooled(agent, world, mode)
         for other in [*part.variants, *part.planners]:
             if other == agent:
                 continue
-            key = "mean" if other in part.variants else "planner"
-            theirs = trials.pooled(other, world, key)
-            for metric, (_, better) in METRICS.items():
+            theirs = trials.pooled(other, world, mode if other in part.variants else "planner")
+            for metric, (label, better) in METRICS.items():
                 outcome = compare(stat(mine, metric), stat(theirs, metric), better)
                 outcomes.append(outcome)
                 if outcome == "fails":
-                    beaten_by.append(f"{other} on {WORLD_NAMES[world]} ({METRICS[metric][0]})")
+                    beaten_by.append(f"{other} on {WORLD_NAMES[world]} ({label}, {MODES[mode]})")
     if not outcomes:
         _verdict(report, claim, "inconclusive", "no finished trials to compare")
     elif beaten_by:
