@@ -124,3 +124,54 @@ def test_a_best_claim_is_checked_in_both_action_modes(tmp_path: Path) -> None:
     text = report.markdown()
     assert "Does not hold at this scale: 1 comparison goes against it: " in text
     assert "b on Map2 (coverage %, sampled actions)." in text
+
+
+def _fig5_trial(out: Path, agent: str, minutes: list[float], kept: float) -> None:
+    """A trial whose episodes ran ``minutes`` long with the changes, one at 15 simulated minutes;
+    covering ``kept`` of what they cover without them."""
+    folder = out / "trials" / agent
+    folder.mkdir(parents=True)
+    change = {"time": 900.0, "kind": "add", "shape": "disc", "geometry": [1.0, 1.0, 0.5]}
+    result = {"id": agent, "variant": agent, "world": "outdoor", "protocol": {"changes": [change]}}
+    (folder / "result.json").write_text(json.dumps(result))
+    for mode in ("mean", "sampled"):
+        for suffix, share in (("", 1.0), ("_changed", kept)):
+            episodes = [
+                {"coverage": 50.0 * share + i, "sim_time_min": m, "curve": [[0, 0], [m, 0.5]]}
+                for i, m in enumerate(minutes)
+            ]
+            (folder / f"eval_{mode}{suffix}.json").write_text(json.dumps({"episodes": episodes}))
+
+
+def test_fig5_counts_only_the_episodes_that_met_a_change(tmp_path: Path) -> None:
+    from lirl.experiments.report import _fig5
+    from lirl.experiments.spec import load_experiment
+
+    part = load_experiment("fig5")
+    _fig5_trial(tmp_path, "lirl", [5.0, 8.0, 12.0], kept=1.0)  # stalled before the change
+    _fig5_trial(tmp_path, "sac", [40.0, 60.0, 60.0], kept=0.8)
+    record_run(tmp_path, "fig5", "small", None, ["lirl", "sac"])
+    report = Report(Trials(tmp_path), tmp_path / "figures")
+    _fig5(report, part)
+    text = report.markdown()
+    assert "| lirl | mean action | 51.0 ± 2.5 | 51.0 ± 2.5 | 0 of 3 | n/a | 97.2 |" in text
+    assert "| sac | mean action |" in text and "| 3 of 3 |" in text
+    assert (
+        "Inconclusive at this scale: every episode of lirl ended before the first change "
+        "(15.0 min), so no change met it." in text
+    )
+
+
+def test_fig5_compares_what_two_agents_kept_once_both_met_a_change(tmp_path: Path) -> None:
+    from lirl.experiments.report import _fig5
+    from lirl.experiments.spec import load_experiment
+
+    _fig5_trial(tmp_path, "lirl", [30.0, 40.0, 60.0], kept=1.0)
+    _fig5_trial(tmp_path, "sac", [40.0, 60.0, 60.0], kept=0.5)
+    record_run(tmp_path, "fig5", "small", None, ["lirl", "sac"])
+    report = Report(Trials(tmp_path), tmp_path / "figures")
+    _fig5(report, load_experiment("fig5"))
+    text = report.markdown()
+    assert "**Claim: LIRL keeps more of its performance" in text
+    assert "Holds at this scale: lirl keeps 100.0 ± 0.0 %" in text
+    assert "(episodes that met a change: 3, 3)." in text

@@ -64,8 +64,13 @@ class Stat:
     def text(self, digits: int = 1) -> str:
         if self.n == 0:
             return f"not reached (0 of {self.missing})"
-        core = f"{self.mean:.{digits}f} ± {self.half:.{digits}f}"
-        return core + (f" ({self.n} of {self.n + self.missing})" if self.missing else "")
+        core = f"{self.mean:.{digits}f}"
+        notes = [f"{self.n} of {self.n + self.missing}"] if self.missing else []
+        if self.n == 1:
+            notes.append("no interval")  # one value: its ± would read as certainty
+        else:
+            core += f" ± {self.half:.{digits}f}"
+        return core + (f" ({', '.join(notes)})" if notes else "")
 
     @property
     def low(self) -> float:
@@ -465,14 +470,17 @@ def _fig5(report: Report, part: Experiment) -> None:
     )
     report.add(
         "Mean coverage over time with the changes (solid) and without (dashed), same map "
-        "and seeds; changes at " + ", ".join(f"{t:.1f}" for t in times) + " min. Kept: final "
-        "coverage with the changes over final coverage without, per cent.",
+        "and seeds; changes at " + ", ".join(f"{t:.1f}" for t in times) + " min. Met: the "
+        "episodes still running at the first change (one that reached its goal or stalled "
+        "before it never met a change). Kept: final coverage with the changes over final "
+        "coverage without, per cent, over the episodes that met a change.",
         "",
     )
+    first = times[0] if times else math.inf
     fig, axis = plt.subplots(figsize=(8, 4.5))
     report.add(
-        "| agent | actions | coverage without | coverage with | kept | paper |",
-        "|---|---|---|---|---|---|",
+        "| agent | actions | coverage without | coverage with | met | kept | paper |",
+        "|---|---|---|---|---|---|---|",
     )
     kept: dict[str, Stat] = {}
     for agent in [*part.variants, *part.planners]:
@@ -481,17 +489,19 @@ def _fig5(report: Report, part: Experiment) -> None:
             changed = trials.pooled(agent, world, f"{key}_changed")
             if not plain or not changed:
                 continue
-            ratios = [
-                100.0 * c["coverage"] / p["coverage"] if p["coverage"] else math.nan
-                for p, c in zip(plain, changed, strict=True)
+            met = [
+                (p, c) for p, c in zip(plain, changed, strict=True) if c["sim_time_min"] >= first
             ]
-            share = Stat.of(ratios)
+            share = Stat.of(
+                100.0 * c["coverage"] / p["coverage"] if p["coverage"] else math.nan for p, c in met
+            )
             paper = (
                 part.paper.get(world, {}).get(agent, {}).get("kept", "") if key != "sampled" else ""
             )
             report.add(
                 f"| {agent} | {MODES[key]} | {stat(plain, 'coverage').text()} | "
-                f"{stat(changed, 'coverage').text()} | {share.text()} | {paper} |"
+                f"{stat(changed, 'coverage').text()} | {len(met)} of {len(changed)} | "
+                f"{share.text() if met else 'n/a'} | {paper} |"
             )
             if key == "sampled":
                 continue
@@ -516,12 +526,21 @@ def _fig5(report: Report, part: Experiment) -> None:
             reason = f"no finished trial of {' or '.join(absent)} with the changes yet."
             _verdict(report, claim, "inconclusive", reason)
             continue
+        unmet = [x for x, share in ((claim["agent"], a), (claim["against"], b)) if share.n == 0]
+        if unmet:
+            reason = (
+                f"every episode of {' and of '.join(unmet)} ended before the first change "
+                f"({first:.1f} min), so no change met it."
+            )
+            _verdict(report, claim, "inconclusive", reason)
+            continue
         outcome = compare(a, b, "higher")
         _verdict(
             report,
             claim,
             outcome,
-            f"{claim['agent']} keeps {a.text()} %, {claim['against']} {b.text()} %.",
+            f"{claim['agent']} keeps {a.text()} %, {claim['against']} {b.text()} % "
+            f"(episodes that met a change: {a.n}, {b.n}).",
         )
 
 
