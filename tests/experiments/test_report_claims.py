@@ -143,17 +143,21 @@ def _fig5_trial(out: Path, agent: str, minutes: list[float], kept: float) -> Non
             (folder / f"eval_{mode}{suffix}.json").write_text(json.dumps({"episodes": episodes}))
 
 
-def test_fig5_counts_only_the_episodes_that_met_a_change(tmp_path: Path) -> None:
+def _fig5_text(out: Path, lirl_minutes: list[float], sac_minutes: list[float]) -> str:
+    """Fig. 5's section for LIRL keeping all its coverage and SAC keeping 80 % of it."""
     from lirl.experiments.report import _fig5
     from lirl.experiments.spec import load_experiment
 
-    part = load_experiment("fig5")
-    _fig5_trial(tmp_path, "lirl", [5.0, 8.0, 12.0], kept=1.0)  # stalled before the change
-    _fig5_trial(tmp_path, "sac", [40.0, 60.0, 60.0], kept=0.8)
-    record_run(tmp_path, "fig5", "small", None, ["lirl", "sac"])
-    report = Report(Trials(tmp_path), tmp_path / "figures")
-    _fig5(report, part)
-    text = report.markdown()
+    _fig5_trial(out, "lirl", lirl_minutes, kept=1.0)
+    _fig5_trial(out, "sac", sac_minutes, kept=0.8)
+    record_run(out, "fig5", "small", None, ["lirl", "sac"])
+    report = Report(Trials(out), out / "figures")
+    _fig5(report, load_experiment("fig5"))
+    return report.markdown()
+
+
+def test_fig5_counts_only_the_episodes_that_met_a_change(tmp_path: Path) -> None:
+    text = _fig5_text(tmp_path, [5.0, 8.0, 12.0], [40.0, 60.0, 60.0])  # LIRL stalls before 15
     assert "| lirl | mean action | 51.0 ± 2.5 | 51.0 ± 2.5 | 0 of 3 | n/a | 97.2 |" in text
     assert "| sac | mean action |" in text and "| 3 of 3 |" in text
     assert (
@@ -163,15 +167,7 @@ def test_fig5_counts_only_the_episodes_that_met_a_change(tmp_path: Path) -> None
 
 
 def test_fig5_compares_what_two_agents_kept_once_both_met_a_change(tmp_path: Path) -> None:
-    from lirl.experiments.report import _fig5
-    from lirl.experiments.spec import load_experiment
-
-    _fig5_trial(tmp_path, "lirl", [30.0, 40.0, 60.0], kept=1.0)
-    _fig5_trial(tmp_path, "sac", [40.0, 60.0, 60.0], kept=0.5)
-    record_run(tmp_path, "fig5", "small", None, ["lirl", "sac"])
-    report = Report(Trials(tmp_path), tmp_path / "figures")
-    _fig5(report, load_experiment("fig5"))
-    text = report.markdown()
+    text = _fig5_text(tmp_path, [30.0, 40.0, 60.0], [40.0, 60.0, 60.0])
     assert "**Claim: LIRL keeps more of its performance" in text
     assert "Holds at this scale: lirl keeps 100.0 ± 0.0 %" in text
     assert "(episodes that met a change: 3, 3)." in text
