@@ -55,3 +55,4 @@ while (( done_s < total )); do
     echo "$done_s,$steps,$(cut -d' ' -f1 /proc/loadavg),$(date -Is)" >> "$out/slices.csv"
     evaluate "$done_s"
 done
+touch "$out/finished"  # benchmarks/keep_finished.sh keeps it

@@ -9,8 +9,8 @@
 #   benchmarks/loop_per_hour_all.sh runs/loop 3600 results/loop     # make results-loop
 #
 # Resumable: run it again after a kill; each run goes on from its last checkpoint. The runs
-# finished on another machine, kept in REPORT_DIR/runs (benchmarks/loop_per_hour_keep.sh),
-# are copied in first and not trained again.
+# finished on another machine, kept in REPORT_DIR/runs (benchmarks/keep_finished.sh), are
+# copied in first and not trained again.
 set -euo pipefail
 root=$1 seconds=${2:-3600} report=${3:-results/loop}
 mkdir -p "$root"
@@ -22,5 +22,5 @@ for seed in 0 1 2; do
         echo "benchmarks/loop_per_hour.sh $arm $seed $seconds $root ${options[$arm]}"
     done
 done | benchmarks/job_queue.sh "$root/logs"
-benchmarks/loop_per_hour_keep.sh "$root" "$seconds" "$report/runs"
+benchmarks/keep_finished.sh "$root" "$report/runs"
 python benchmarks/loop_per_hour_report.py "$root" --out "$report"

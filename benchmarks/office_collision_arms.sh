@@ -76,3 +76,4 @@ EOF
     once "$file" python benchmarks/critic_standstill.py --agent "$run" --scenario office \
         --preset rl-cpp-large --episodes 1 --seed 0 "${flag[@]}" "${cap[@]}" --json "$file.part"
 done
+touch "$out/finished"  # benchmarks/keep_finished.sh keeps it

@@ -43,3 +43,4 @@ fi
 touch "$out/trained"
 benchmarks/escape_when_stuck.sh "$out/best" "$run/checkpoints/best"
 benchmarks/escape_when_stuck.sh "$out/final" "$run"
+touch "$out/finished"  # benchmarks/keep_finished.sh keeps it
