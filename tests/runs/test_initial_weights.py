@@ -139,3 +139,26 @@ def test_initial_alpha_starts_a_shipped_policy_at_its_temperature_and_is_refused
     ]
     with pytest.raises(ValueError, match="brings its own α"):
         new_config(build_parser().parse_args(checkpoint))
+
+
+def test_a_shipped_model_fine_tuned_with_the_stall_clock_starts_as_the_model(
+    tmp_path: Path,
+) -> None:
+    # The clock is a new input: it gets a zero weight, so the policy acts as shipped at
+    # every clock value until training says what the clock is worth.
+    from lirl.world.config import STALL_CLOCK
+
+    config = pretrained_run_config("sac-rooms")
+    shipped = load_pretrained("sac-rooms")
+    space = shipped.observation_space
+    assert isinstance(space, gym.spaces.Dict)
+    clocked = gym.spaces.Dict({**space.spaces, STALL_CLOCK: gym.spaces.Box(0.0, 1.0, (1,))})
+    action_space = gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+    agent = make_agent(config, clocked, action_space)
+    load_initial_weights(agent, replace(config, init_from="pretrained:sac-rooms"))
+    obs = {k: torch.as_tensor(s.sample()[None]) for k, s in space.spaces.items()}
+    expected = shipped.agent.act(obs, deterministic=True)
+    for clock in (0.0, 0.5, 1.0):
+        seen = {**obs, STALL_CLOCK: torch.tensor([[clock]])}
+        # the same sums in another order: equal to float rounding
+        np.testing.assert_allclose(agent.act(seen, deterministic=True), expected, atol=1e-5)

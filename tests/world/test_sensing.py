@@ -10,7 +10,7 @@ import pytest
 from scipy import ndimage
 
 from lirl.world import kernels, reference
-from lirl.world.config import EnvConfig, RewardConfig
+from lirl.world.config import EnvConfig, ObservationConfig, RewardConfig
 from lirl.world.env import CoverageEnv
 
 from .conftest import CELL, small_config, walled_room
@@ -154,6 +154,32 @@ def test_the_stall_penalty_starts_after_stall_after_seconds_without_new_coverage
     assert info["new_area"] > 0 and info["reward_stall"] == 0.0
     assert total == pytest.approx(info["reward_area"] + info["reward_tv"])
     assert env.step(still)[4]["reward_stall"] == 0.0  # the clock restarted at the new ground
+
+
+def test_the_stall_clock_counts_the_time_without_new_coverage_and_restarts_at_new_ground(
+    room_file: Path,
+) -> None:
+    from gymnasium.utils.env_checker import check_env
+
+    config = small_config(room_file, observation=ObservationConfig(size=16, stall_clock=2.0))
+    env = CoverageEnv(config)
+    assert "stall_clock" not in CoverageEnv(small_config(room_file)).observation_space.spaces
+    check_env(env, skip_render_check=True)
+    obs, _ = env.reset(seed=0, options={"start_pose": (2.05, 3.05, 0.0)})
+    still, ahead = np.zeros(2, dtype=np.float32), np.array([1.0, 0.0], dtype=np.float32)
+    clock = [float(obs["stall_clock"][0])]
+    clock += [float(env.step(still)[0]["stall_clock"][0]) for _ in range(5)]  # 0.5 s a step
+    assert clock == [0.0, 0.25, 0.5, 0.75, 1.0, 1.0]  # over 2 s, capped at 1
+    obs, _, _, _, info = env.step(ahead)
+    assert info["new_area"] > 0 and obs["stall_clock"][0] == 0.0
+    assert obs["stall_clock"].dtype == np.float32 and obs["stall_clock"].shape == (1,)
+
+
+def test_the_stall_clock_is_seconds_not_a_switch() -> None:
+    with pytest.raises(ValueError, match="stall_clock is a number of seconds"):
+        ObservationConfig(stall_clock=True)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="observation.stall_clock must be a positive"):
+        ObservationConfig(stall_clock=0.0)
 
 
 def test_a_world_that_ends_on_collision_terminates_there(room_file: Path) -> None:

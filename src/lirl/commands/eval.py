@@ -73,17 +73,19 @@ def run(args: argparse.Namespace) -> int:
     from lirl.evaluation.harness import EvalConfig, evaluate
     from lirl.planners.registry import PLANNERS
     from lirl.runs.agent_lookup import check_acting_flags, controller_factory, make_controller
+    from lirl.runs.policy_controller import as_observed_by
     from lirl.runs.pretrained import PREFIX
     from lirl.world.config import EnvConfig
 
+    first = None  # the learned agent's controller, once loaded
+
     def map_env(path: Path) -> EnvConfig:
-        """The world of one corpus map, with the same options as --map."""
-        return cast(
-            EnvConfig, world_from_flags(argparse.Namespace(**{**vars(args), "map": path}), None)
-        )
+        """The world of one corpus map, with the same options as --map, as the agent
+        observes it (its stall clock, if it has one)."""
+        world = world_from_flags(argparse.Namespace(**{**vars(args), "map": path}), None)
+        return as_observed_by(cast(EnvConfig, world), first)
 
     maps = map_files(args.maps) if args.maps is not None else []
-    env = map_env(maps[0]) if maps else world_from_flags(args, args.scenario)
     controller, loaded = None, {}
     rules = (args.escape_when_stuck, args.sample_when_stalled)
     check_acting_flags(args.agent, args.stochastic, *rules)
@@ -98,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
         }
         pinned = args.agent if args.agent.startswith(PREFIX) or checkpoint is None else checkpoint
         controller = controller_factory(pinned, args.stochastic, *rules)
+    env = map_env(maps[0]) if maps else as_observed_by(world_from_flags(args, args.scenario), first)
     config = EvalConfig(
         agent=args.agent,
         env=env,

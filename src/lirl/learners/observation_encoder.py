@@ -26,6 +26,7 @@ import torch
 from torch import nn
 
 from lirl.learners.config import EncoderConfig
+from lirl.world.config import STALL_CLOCK
 
 Observation = torch.Tensor | dict[str, torch.Tensor]
 
@@ -56,12 +57,19 @@ class MapLidarEncoder(nn.Module):
     rollouts keep it as bytes. With ``groups = scales`` each scale has its own
     filters (a coarse map is not a blurred fine map: its cells mean larger
     areas), which also cuts the convolution cost by the number of scales.
+    With ``stall_clock`` the world's stall clock (``observation.stall_clock``) is one more
+    input of the lidar MLP, its last.
     """
 
     def __init__(
-        self, map_shape: tuple[int, int, int], lidar_size: int, config: EncoderConfig
+        self,
+        map_shape: tuple[int, int, int],
+        lidar_size: int,
+        config: EncoderConfig,
+        stall_clock: bool = False,
     ) -> None:
         super().__init__()
+        self.stall_clock = stall_clock
         channels, height, width = map_shape
         if height != width:
             raise ValueError(f"maps must be square, got {height}×{width}")
@@ -89,7 +97,7 @@ class MapLidarEncoder(nn.Module):
         self.cnn = nn.Sequential(*layers)
         self.cnn.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
         self.lidar = nn.Sequential(
-            nn.Linear(lidar_size, config.lidar_hidden), nn.ReLU(inplace=True)
+            nn.Linear(lidar_size + int(stall_clock), config.lidar_hidden), nn.ReLU(inplace=True)
         )
         self.fuse = nn.Sequential(
             nn.Linear(out * side * side + config.lidar_hidden, config.feature_dim),
@@ -103,7 +111,10 @@ class MapLidarEncoder(nn.Module):
         (float, so an encoder pair reading one batch converts it once)."""
         assert isinstance(obs, dict)
         maps = scale_maps(obs["maps"])
-        return self.fuse(torch.cat([self.cnn(maps), self.lidar(obs["lidar"].float())], dim=1))
+        vector = obs["lidar"].float()
+        if self.stall_clock:
+            vector = torch.cat([vector, obs[STALL_CLOCK].float()], dim=1)
+        return self.fuse(torch.cat([self.cnn(maps), self.lidar(vector)], dim=1))
 
 
 def scale_maps(maps: torch.Tensor) -> torch.Tensor:
@@ -137,7 +148,10 @@ def make_encoder(space: gym.Space[Any], config: EncoderConfig) -> MapLidarEncode
         assert maps.shape is not None and len(maps.shape) == 3
         lidar_size = int(math.prod(lidar.shape)) if lidar is not None and lidar.shape else 0
         return MapLidarEncoder(
-            (int(maps.shape[0]), int(maps.shape[1]), int(maps.shape[2])), lidar_size, config
+            (int(maps.shape[0]), int(maps.shape[1]), int(maps.shape[2])),
+            lidar_size,
+            config,
+            stall_clock=STALL_CLOCK in space.spaces,
         )
     if isinstance(space, gym.spaces.Box) and space.shape is not None:
         return FlatEncoder(int(math.prod(space.shape)))

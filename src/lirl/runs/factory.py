@@ -17,7 +17,7 @@ from lirl.learners.ppo import PPO
 from lirl.learners.sac import SAC
 from lirl.runs.config import LIRL_AGENTS, RunConfig
 from lirl.runs.device import resolve_device
-from lirl.world.config import EnvConfig
+from lirl.world.config import STALL_CLOCK, EnvConfig
 from lirl.world.curriculum import CurriculumEnv
 from lirl.world.env import CoverageEnv
 
@@ -130,6 +130,11 @@ def _lirl(
     ``world.observation.cells_per_pixel`` fixes it), is refused in one line.
     """
     world_model = None
+    if config.lirl.lim and STALL_CLOCK in getattr(observation_space, "spaces", {}):
+        raise ValueError(
+            "world.observation.stall_clock: LIM's imagined observations have no stall clock; "
+            "turn it off or run with lirl.lim = false"
+        )
     if config.lirl.lim:
         lim = config.lim or LIMConfig()
         if lim.prior == "none" and not lim.gate:

@@ -9,7 +9,9 @@ replay), so what changes is only where the networks start:
   networks, optimiser moments and entropy temperature, so the critic that judged
   the actor comes along with it;
 - ``pretrained:NAME`` gives the encoder and actor only (a shipped model holds no
-  critic); the critics start fresh.
+  critic); the critics start fresh. A run that observes the stall clock
+  (``world.observation.stall_clock``) from a model that did not gives that input a zero
+  weight, so the policy starts as the model's and learns what the clock is worth.
 
 The replay buffer, step counter and curriculum stage start fresh either way: they
 belong to the old run's worlds. Settings that change what the weights compute but not
@@ -22,6 +24,8 @@ from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
+
+import torch
 
 from lirl.learners.config import SACConfig
 from lirl.learners.sac import SAC
@@ -81,8 +85,9 @@ def load_initial_weights(agent: Any, config: RunConfig) -> None:
                 f"a {agent_name} agent cannot start from it"
             )
         saved_agent, policy = pretrained_policy(source.removeprefix(PREFIX))
+        modules = agent.policy_modules()
         with refused_unless_it_fits(Path(source), f"the {saved_agent} policy"):
-            agent.policy_modules().load_state_dict(policy)
+            modules.load_state_dict(_with_stall_clock_input(policy, modules.state_dict()))
         return
     checkpoint, state = _saved_state(source)
     saved = _saved_config(checkpoint, state)
@@ -101,6 +106,18 @@ def load_initial_weights(agent: Any, config: RunConfig) -> None:
         )
     with refused_unless_it_fits(checkpoint, f"the saved {saved_kind} state"):
         agent.load_state_dict(state["agent"])
+
+
+def _with_stall_clock_input(
+    saved: dict[str, torch.Tensor], fresh: dict[str, torch.Tensor]
+) -> dict[str, torch.Tensor]:
+    """``saved`` with a zero column for the stall clock where ``fresh``'s lidar layer reads
+    one input more than the saved one (the clock is its last input); unchanged otherwise."""
+    key = "encoder.lidar.0.weight"
+    old, new = saved.get(key), fresh.get(key)
+    if old is None or new is None or new.shape != (old.shape[0], old.shape[1] + 1):
+        return saved
+    return {**saved, key: torch.cat([old, old.new_zeros(old.shape[0], 1)], dim=1)}
 
 
 def _saved_state(source: str) -> tuple[Path, dict[str, Any]]:

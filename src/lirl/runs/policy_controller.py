@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -54,8 +54,10 @@ class PolicyController:
         recommended_presets: Mapping[str, str] | None = None,
         checkpoint: str | None = None,
         checkpoint_step: int | None = None,
+        stall_clock: float | None = None,
     ):
         self.agent = agent
+        self.stall_clock = stall_clock  # the world.observation.stall_clock it observes
         self.action_space = action_space
         self.deterministic = deterministic
         self.observation_space = observation_space
@@ -212,15 +214,35 @@ def training_world(config: RunConfig) -> str:
 def described_training_world(config: RunConfig) -> tuple[str, str | None]:
     """Where ``config`` trained, with the sensor its observations depend on, and the
     preset that gives that world (None where none does)."""
-    saved = config.env_kwargs.get("config")
-    if not isinstance(saved, dict) or "lidar" not in saved:
+    world = _training_world(config)
+    if world is None:
         return config.env_id, None
-    world = EnvConfig.from_dict(saved)
     text = (
         f"{config.env_id} with cells of {world.cell_size:g} m and a "
         f"{world.lidar.observed_beams}-ray lidar to {world.lidar.max_range:g} m"
     )
+    clock = world.observation.stall_clock
+    if clock is not None:
+        text += f", observing the stall clock (--set observation.stall_clock={clock:g})"
     return text, matching_preset(world)
+
+
+def _training_world(config: RunConfig) -> EnvConfig | None:
+    """The coverage world ``config`` trained in, as saved (None for another env)."""
+    saved = config.env_kwargs.get("config")
+    if not isinstance(saved, dict) or "lidar" not in saved:
+        return None
+    return EnvConfig.from_dict(saved)
+
+
+def as_observed_by(world: EnvConfig, controller: Any) -> EnvConfig:
+    """``world`` with the stall clock ``controller``'s policy observes, if it observes one:
+    the clock reads the episode and changes nothing in it, so a policy trained with it is
+    scored in any world as given."""
+    clock = getattr(controller, "stall_clock", None)
+    if clock is None:
+        return world
+    return replace(world, observation=replace(world.observation, stall_clock=clock))
 
 
 def load_policy_controller(
@@ -233,6 +255,7 @@ def load_policy_controller(
     env.close()
     assert isinstance(env.action_space, gym.spaces.Box)
     trained_on, preset = described_training_world(loaded.config)
+    world = _training_world(loaded.config)
     return PolicyController(
         loaded.agent,
         env.action_space,
@@ -243,4 +266,5 @@ def load_policy_controller(
         trained_preset=preset,
         checkpoint=str(loaded.checkpoint),
         checkpoint_step=loaded.step,
+        stall_clock=None if world is None else world.observation.stall_clock,
     )

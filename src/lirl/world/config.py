@@ -150,6 +150,9 @@ class CoverageConfig:
         _positive("coverage.sensing_range", self.sensing_range)
 
 
+STALL_CLOCK = "stall_clock"  # the observation key ObservationConfig.stall_clock adds
+
+
 @dataclass(frozen=True)
 class ObservationConfig:
     """Multi-scale egocentric maps (§3.1.1, Fig. 2): m scales of size×size, side d_i = s·d_{i-1}.
@@ -157,12 +160,19 @@ class ObservationConfig:
     ``cells_per_pixel`` is how many grid cells one finest-scale pixel spans a
     side; ``None`` picks the smallest power of two that lets the coarsest
     scale reach across the whole map from any pose.
+
+    ``stall_clock`` (ours, off by default) adds the observation ``stall_clock``: the
+    seconds since the robot last covered new ground over this many, capped at 1. The maps
+    show what is covered, not for how long nothing new has been, so without it a policy
+    circling over covered ground cannot tell that it has been circling (and a
+    ``reward.stall_penalty`` is a cost it cannot see coming).
     """
 
     scales: int = 4
     scale_factor: int = 4
     size: int = 32
     cells_per_pixel: int | None = None
+    stall_clock: float | None = None
 
     def __post_init__(self) -> None:
         _require(
@@ -183,6 +193,12 @@ class ObservationConfig:
             f"observation.cells_per_pixel must be None or a positive integer, "
             f"got {self.cells_per_pixel!r}",
         )
+        if self.stall_clock is not None:
+            _require(
+                not isinstance(self.stall_clock, bool),
+                "observation.stall_clock is a number of seconds (such as 60), not true/false",
+            )
+            _positive("observation.stall_clock", self.stall_clock)
 
 
 @dataclass(frozen=True)

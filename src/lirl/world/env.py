@@ -21,7 +21,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from lirl.world import kernels, scenarios
-from lirl.world.config import IN_MEMORY_MAP, EnvConfig
+from lirl.world.config import IN_MEMORY_MAP, STALL_CLOCK, EnvConfig
 from lirl.world.grid import GroundTruthMap, load_map
 from lirl.world.scenarios import scenario_config
 from lirl.world.state import World, map_facts
@@ -67,14 +67,13 @@ class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
         self.render_mode = render_mode
         obs = self.config.observation
         self._maps_shape = (obs.scales * kernels.CHANNELS, obs.size, obs.size)
-        self.observation_space = spaces.Dict(
-            {
-                "maps": spaces.Box(0, 255, self._maps_shape, dtype=np.uint8),
-                "lidar": spaces.Box(
-                    0.0, 1.0, (self.config.lidar.observed_beams,), dtype=np.float32
-                ),
-            }
-        )
+        observed: dict[str, spaces.Space[Any]] = {
+            "maps": spaces.Box(0, 255, self._maps_shape, dtype=np.uint8),
+            "lidar": spaces.Box(0.0, 1.0, (self.config.lidar.observed_beams,), dtype=np.float32),
+        }
+        if obs.stall_clock is not None:
+            observed[STALL_CLOCK] = spaces.Box(0.0, 1.0, (1,), dtype=np.float32)
+        self.observation_space = spaces.Dict(observed)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         self._changes = sorted(self.config.changes, key=lambda change: change.time)
         self._change_times = [change.time for change in self._changes]
@@ -198,7 +197,12 @@ class CoverageEnv(gym.Env[Observation, NDArray[np.float32]]):
         if lidar.noise_std > 0.0:
             noise = self.np_random.normal(0.0, lidar.noise_std / lidar.max_range, depths.shape)
             np.clip(depths + noise, 0.0, 1.0, out=depths, casting="unsafe")
-        return {"maps": maps, "lidar": depths}
+        observed = {"maps": maps, "lidar": depths}
+        clock = self.config.observation.stall_clock
+        if clock is not None:
+            stalled_for = world.sim_time - self._last_progress_time
+            observed[STALL_CLOCK] = np.array([min(stalled_for / clock, 1.0)], dtype=np.float32)
+        return observed
 
     def _info(self, collided: bool, new_area: float, rewards: dict[str, float]) -> dict[str, Any]:
         world = self.world
