@@ -33,7 +33,12 @@ from lirl.learners.observation_encoder import to_tensor
 from lirl.learners.sac import SAC
 from lirl.learners.vector_env import scale_action
 from lirl.runs.agent_lookup import checkpoint_path
-from lirl.runs.policy_controller import batch_of_one, load_agent_checkpoint
+from lirl.runs.policy_controller import (
+    as_observed_by,
+    batch_of_one,
+    load_agent_checkpoint,
+    observed_stall_clock,
+)
 from lirl.runs.pretrained import PREFIX
 from lirl.world.env import CoverageEnv
 
@@ -82,7 +87,8 @@ def drive(args: argparse.Namespace) -> dict[str, Any]:
     if not isinstance(agent, SAC):
         raise SystemExit(f"{args.agent}: a {type(agent).__name__} agent; this probe reads SAC's")
     torch.manual_seed(args.seed)
-    env = CoverageEnv(world_from_flags(args, None if args.map else args.scenario))
+    world = world_from_flags(args, None if args.map else args.scenario)
+    env = CoverageEnv(as_observed_by(world, observed_stall_clock(loaded.config)))
     space = env.action_space
     rows: list[dict[str, float]] = []
     coverage, collisions, minutes = [], 0, 0.0

@@ -19,6 +19,9 @@ SLICE=${SLICE:-600}
 EVAL_STEPS=${EVAL_STEPS:-3000}
 MAPS=${MAPS:-../shared/maps/rl-cpp}
 out="$root/$arm-s$seed"
+source "$(dirname "$0")/finished_stamp.sh"
+stamp="train_seconds=$total slice=$SLICE eval_steps=$EVAL_STEPS options=${*:-none}"
+refuse_other_finish "$out" "$stamp"
 mkdir -p "$out/held-out"
 for name in train_1_4 train_2_7 train_2_8 train_3_6; do
     ln -sf "$(realpath "$MAPS/$name.png")" "$out/held-out/$name.png"
@@ -55,4 +58,4 @@ while (( done_s < total )); do
     echo "$done_s,$steps,$(cut -d' ' -f1 /proc/loadavg),$(date -Is)" >> "$out/slices.csv"
     evaluate "$done_s"
 done
-touch "$out/finished"  # benchmarks/keep_finished.sh keeps it
+mark_finished "$out" "$stamp"

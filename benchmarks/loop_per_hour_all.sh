@@ -9,18 +9,19 @@
 #   benchmarks/loop_per_hour_all.sh runs/loop 3600 results/loop     # make results-loop
 #
 # Resumable: run it again after a kill; each run goes on from its last checkpoint. The runs
-# finished on another machine, kept in REPORT_DIR/runs (benchmarks/keep_finished.sh), are
+# finished on another machine, kept in REPORT_DIR/runs (benchmarks/kept_runs.sh), are
 # copied in first and not trained again.
 set -euo pipefail
 root=$1 seconds=${2:-3600} report=${3:-results/loop}
 mkdir -p "$root"
-[[ -d "$report/runs" ]] && cp -Rn "$report/runs/." "$root/"
+[[ -d "$report/runs" ]] && benchmarks/kept_runs.sh restore "$report/runs" "$root"
 declare -A options=([default]="" [envs16]="--envs 16 --set update_every=16"
                     [envs32c]="--config fast-cpu-loop")
 for seed in 0 1 2; do
     for arm in default envs16 envs32c; do
         echo "benchmarks/loop_per_hour.sh $arm $seed $seconds $root ${options[$arm]}"
     done
-done | benchmarks/job_queue.sh "$root/logs"
-benchmarks/keep_finished.sh "$root" "$report/runs"
+done | benchmarks/job_queue.sh "$root/logs" || failed=$?  # keep what did finish
+benchmarks/kept_runs.sh keep "$root" "$report/runs"
 python benchmarks/loop_per_hour_report.py "$root" --out "$report"
+exit "${failed:-0}"

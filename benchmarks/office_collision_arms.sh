@@ -35,6 +35,9 @@ case $arm in
     *) echo "unknown arm '$arm': choose penalty, ends, share or free" >&2; exit 2 ;;
 esac
 out="$root/$arm-s$seed"
+source "$(dirname "$0")/finished_stamp.sh"
+stamp="steps=$steps eval_steps=${EVAL_STEPS:-uncapped}"
+refuse_other_finish "$out" "$stamp"
 run="$out/run"
 cap=(); [[ -n ${EVAL_STEPS:-} ]] && cap=(--max-steps "$EVAL_STEPS")
 mkdir -p "$out"
@@ -76,4 +79,4 @@ EOF
     once "$file" python benchmarks/critic_standstill.py --agent "$run" --scenario office \
         --preset rl-cpp-large --episodes 1 --seed 0 "${flag[@]}" "${cap[@]}" --json "$file.part"
 done
-touch "$out/finished"  # benchmarks/keep_finished.sh keeps it
+mark_finished "$out" "$stamp"

@@ -25,6 +25,9 @@ seed=$1 root=$2 steps=${3:-350000}
 shift $(( $# < 3 ? $# : 3 ))
 MAPS=${MAPS:-../shared/maps/rl-cpp}
 out="$root/s$seed"
+source "$(dirname "$0")/finished_stamp.sh"
+stamp="steps=$steps sampled=${SAMPLED:-3} options=${*:-none}"
+refuse_other_finish "$out" "$stamp"
 run="$out/run"
 mkdir -p "$out/validation"
 for name in train_1_3 train_2_6 train_3_5; do
@@ -43,4 +46,4 @@ fi
 touch "$out/trained"
 benchmarks/escape_when_stuck.sh "$out/best" "$run/checkpoints/best"
 benchmarks/escape_when_stuck.sh "$out/final" "$run"
-touch "$out/finished"  # benchmarks/keep_finished.sh keeps it
+mark_finished "$out" "$stamp"

@@ -8,14 +8,15 @@
 #   benchmarks/rooms_checkpoint_choice_all.sh runs/rooms-choice 350000 results/rooms-choice
 #
 # Resumable: run it again after a kill. What another machine finished, kept in
-# REPORT_DIR/runs (benchmarks/keep_finished.sh), is copied in first and not redone.
+# REPORT_DIR/runs (benchmarks/kept_runs.sh), is copied in first and not redone.
 set -euo pipefail
 root=$1 steps=${2:-350000} report=${3:-results/rooms-choice}
 mkdir -p "$root"
-[[ -d "$report/runs" ]] && cp -Rn "$report/runs/." "$root/"
+[[ -d "$report/runs" ]] && benchmarks/kept_runs.sh restore "$report/runs" "$root"
 for seed in 0 1 2; do
     echo "benchmarks/rooms_checkpoint_choice.sh $seed $root $steps"
-done | benchmarks/job_queue.sh "$root/logs"
+done | benchmarks/job_queue.sh "$root/logs" || failed=$?  # keep what did finish
 mkdir -p "$report"
-benchmarks/keep_finished.sh "$root" "$report/runs"
+benchmarks/kept_runs.sh keep "$root" "$report/runs"
 python benchmarks/corpus_table.py "$root"/s*/{best,final}/*.json > "$report/table.md"
+exit "${failed:-0}"

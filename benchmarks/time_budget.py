@@ -29,6 +29,7 @@ import numpy as np
 from scipy import ndimage
 
 from lirl.runs.agent_lookup import make_controller
+from lirl.runs.policy_controller import as_observed_by
 from lirl.world.env import CoverageEnv
 from lirl.world.overrides import build_env_config
 
@@ -54,8 +55,8 @@ def main() -> None:
         preset=args.preset,
         coverage=args.coverage,
     )
-    env = CoverageEnv(config)
     controller = make_controller(args.agent, seed=args.seed)
+    env = CoverageEnv(as_observed_by(config, getattr(controller, "stall_clock", None)))
     obs, info = env.reset(seed=args.seed)
     controller.reset(env)
     world = env.world

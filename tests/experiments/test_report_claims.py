@@ -126,6 +126,24 @@ def test_a_best_claim_is_checked_in_both_action_modes(tmp_path: Path) -> None:
     assert "b on Map2 (coverage %, sampled actions)." in text
 
 
+def test_a_planner_beating_the_claims_agent_names_the_agents_action_mode(
+    tmp_path: Path,
+) -> None:
+    from lirl.experiments.report import _claim_best
+    from lirl.experiments.spec import Experiment
+
+    claim = {"text": "A beats everyone", "kind": "best", "agent": "a"}
+    part = Experiment(
+        name="table2", title="", worlds=("warehouse",), variants={"a": {}}, planners=("p",),
+        claims=(claim,),
+    )  # fmt: skip
+    coverage = {("a", "mean"): [95, 96, 97], ("a", "sampled"): [60, 61, 62]}
+    coverage |= {("p", "planner"): [80, 81, 82]}
+    report = Report(_experiment(tmp_path, coverage), tmp_path / "figures")
+    _claim_best(report, part, claim)
+    assert "p on Map2 (coverage %, against a's sampled actions)." in report.markdown()
+
+
 def _fig5_trial(out: Path, agent: str, minutes: list[float], kept: float) -> None:
     """A trial whose episodes ran ``minutes`` long with the changes, one at 15 simulated minutes;
     covering ``kept`` of what they cover without them."""
@@ -171,3 +189,12 @@ def test_fig5_compares_what_two_agents_kept_once_both_met_a_change(tmp_path: Pat
     assert "**Claim: LIRL keeps more of its performance" in text
     assert "Holds at this scale: lirl keeps 100.0 ± 0.0 %" in text
     assert "(episodes that met a change: 3, 3)." in text
+
+
+def test_a_single_value_is_shown_without_an_interval() -> None:
+    from lirl.experiments.report import Stat
+
+    assert Stat.of([42.5]).text() == "42.5 (no interval)"
+    assert Stat.of([42.5, None, None]).text() == "42.5 (1 of 3, no interval)"
+    assert Stat.of([40.0, 42.0, 44.0]).text() == "42.0 ± 5.0"
+    assert Stat.of([None, None]).text() == "not reached (0 of 2)"

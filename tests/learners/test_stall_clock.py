@@ -11,6 +11,7 @@ import pytest
 import torch
 
 from lirl.learners.config import EncoderConfig
+from lirl.learners.lirl.config import LirlConfig
 from lirl.learners.mirror_symmetry import Mirror
 from lirl.learners.observation_encoder import make_encoder
 from lirl.runs.config import RunConfig
@@ -53,11 +54,14 @@ def test_the_mirror_leaves_the_clock_as_it_is() -> None:
     assert float(obs[STALL_CLOCK][0]) > 0.0
 
 
-def test_lim_is_refused_with_the_clock_it_cannot_imagine() -> None:
+@pytest.mark.parametrize(
+    "agent, parts", [("lirl", LirlConfig()), ("mb-i", LirlConfig(maer=False, mspl=False))]
+)
+def test_lim_is_refused_with_the_clock_it_cannot_imagine(agent: str, parts: LirlConfig) -> None:
     env = clocked_env()
     action_space = gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
-    lirl = RunConfig(agent="lirl", env_id="lirl/Office-v0", encoder=SMALL)
+    with_lim = RunConfig(agent=agent, env_id="lirl/Office-v0", encoder=SMALL, lirl=parts)
     with pytest.raises(ValueError, match="LIM's imagined observations have no stall clock"):
-        make_agent(lirl, env.observation_space, action_space)
-    sac = make_agent(replace(lirl, agent="sac"), env.observation_space, action_space)
+        make_agent(with_lim, env.observation_space, action_space)
+    sac = make_agent(replace(with_lim, agent="sac"), env.observation_space, action_space)
     assert sac.act(batch_of(env.reset(seed=0)[0]), deterministic=True).shape == (1, 2)

@@ -162,3 +162,16 @@ def test_a_shipped_model_fine_tuned_with_the_stall_clock_starts_as_the_model(
         seen = {**obs, STALL_CLOCK: torch.tensor([[clock]])}
         # the same sums in another order: equal to float rounding
         np.testing.assert_allclose(agent.act(seen, deterministic=True), expected, atol=1e-5)
+
+
+def test_a_lidar_of_another_size_is_still_refused_without_the_clock() -> None:
+    # The zero column is for the clock alone: one more lidar beam is another sensor.
+    config = pretrained_run_config("sac-rooms")
+    space = load_pretrained("sac-rooms").observation_space
+    assert isinstance(space, gym.spaces.Dict)
+    beams = space.spaces["lidar"].shape[0]
+    wider = gym.spaces.Dict({**space.spaces, "lidar": gym.spaces.Box(0.0, 1.0, (beams + 1,))})
+    action_space = gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+    agent = make_agent(config, wider, action_space)
+    with pytest.raises(CheckpointError, match="does not fit"):
+        load_initial_weights(agent, replace(config, init_from="pretrained:sac-rooms"))

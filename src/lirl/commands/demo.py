@@ -210,6 +210,7 @@ def run(args: argparse.Namespace) -> int:
     from lirl.evaluation.report import plot_episode_curves, write_json
     from lirl.planners.registry import best_planner_name
     from lirl.runs.agent_lookup import make_controller
+    from lirl.runs.policy_controller import as_observed_by
     from lirl.world.env import CoverageEnv
 
     # Every check before any work: no episode runs and no file is written until the
@@ -225,6 +226,7 @@ def run(args: argparse.Namespace) -> int:
             flag, learned, lambda: make_controller(learned, args.seed, args.stochastic)
         )
     world = _named(flag, str(learned), lambda: _world(args, learned, preset))
+    world = as_observed_by(world, getattr(controllers.get("learned"), "stall_clock", None))
     probe = CoverageEnv(world)  # a map that does not load, or an agent that cannot see it
     try:
         probe.reset(seed=args.seed)

@@ -77,16 +77,8 @@ def run(args: argparse.Namespace) -> int:
     from lirl.runs.pretrained import PREFIX
     from lirl.world.config import EnvConfig
 
-    first = None  # the learned agent's controller, once loaded
-
-    def map_env(path: Path) -> EnvConfig:
-        """The world of one corpus map, with the same options as --map, as the agent
-        observes it (its stall clock, if it has one)."""
-        world = world_from_flags(argparse.Namespace(**{**vars(args), "map": path}), None)
-        return as_observed_by(cast(EnvConfig, world), first)
-
     maps = map_files(args.maps) if args.maps is not None else []
-    controller, loaded = None, {}
+    controller, loaded, clock = None, {}, None
     rules = (args.escape_when_stuck, args.sample_when_stalled)
     check_acting_flags(args.agent, args.stochastic, *rules)
     if args.agent not in PLANNERS:
@@ -100,7 +92,15 @@ def run(args: argparse.Namespace) -> int:
         }
         pinned = args.agent if args.agent.startswith(PREFIX) or checkpoint is None else checkpoint
         controller = controller_factory(pinned, args.stochastic, *rules)
-    env = map_env(maps[0]) if maps else as_observed_by(world_from_flags(args, args.scenario), first)
+        clock = getattr(first, "stall_clock", None)
+
+    def map_env(path: Path) -> EnvConfig:
+        """The world of one corpus map, with the same options as --map, as the agent
+        observes it: with its stall clock, which the flags need not repeat."""
+        world = world_from_flags(argparse.Namespace(**{**vars(args), "map": path}), None)
+        return as_observed_by(cast(EnvConfig, world), clock)
+
+    env = map_env(maps[0]) if maps else as_observed_by(world_from_flags(args, args.scenario), clock)
     config = EvalConfig(
         agent=args.agent,
         env=env,

@@ -249,12 +249,14 @@ def _claim_best(report: Report, part: Experiment, claim: dict[str, Any]) -> None
         for other in [*part.variants, *part.planners]:
             if other == agent:
                 continue
-            theirs = trials.pooled(other, world, mode if other in part.variants else "planner")
+            learned = other in part.variants
+            theirs = trials.pooled(other, world, mode if learned else "planner")
+            how = MODES[mode] if learned else f"against {agent}'s {MODES[mode]}"
             for metric, (label, better) in METRICS.items():
                 outcome = compare(stat(mine, metric), stat(theirs, metric), better)
                 outcomes.append(outcome)
                 if outcome == "fails":
-                    beaten_by.append(f"{other} on {WORLD_NAMES[world]} ({label}, {MODES[mode]})")
+                    beaten_by.append(f"{other} on {WORLD_NAMES[world]} ({label}, {how})")
     if not outcomes:
         _verdict(report, claim, "inconclusive", "no finished trials to compare")
     elif beaten_by:
@@ -483,14 +485,18 @@ def _fig5(report: Report, part: Experiment) -> None:
         "|---|---|---|---|---|---|---|",
     )
     kept: dict[str, Stat] = {}
+    met_any: dict[str, bool] = {}  # whether any episode of the agent's met a change
     for agent in [*part.variants, *part.planners]:
         for key in ("mean", "sampled") if agent in part.variants else ("planner",):
             plain = trials.pooled(agent, world, key)
             changed = trials.pooled(agent, world, f"{key}_changed")
             if not plain or not changed:
                 continue
+            # An episode without its length (written before it was recorded) counts as met.
             met = [
-                (p, c) for p, c in zip(plain, changed, strict=True) if c["sim_time_min"] >= first
+                (p, c)
+                for p, c in zip(plain, changed, strict=True)
+                if c.get("sim_time_min", math.inf) >= first
             ]
             share = Stat.of(
                 100.0 * c["coverage"] / p["coverage"] if p["coverage"] else math.nan for p, c in met
@@ -505,7 +511,7 @@ def _fig5(report: Report, part: Experiment) -> None:
             )
             if key == "sampled":
                 continue
-            kept[agent] = share
+            kept[agent], met_any[agent] = share, bool(met)
             (line,) = axis.plot(*_mean_curve(changed), label=agent)
             axis.plot(*_mean_curve(plain), color=line.get_color(), ls="--", lw=0.8)
     report.add("")
@@ -526,7 +532,7 @@ def _fig5(report: Report, part: Experiment) -> None:
             reason = f"no finished trial of {' or '.join(absent)} with the changes yet."
             _verdict(report, claim, "inconclusive", reason)
             continue
-        unmet = [x for x, share in ((claim["agent"], a), (claim["against"], b)) if share.n == 0]
+        unmet = [x for x in (claim["agent"], claim["against"]) if not met_any[x]]
         if unmet:
             reason = (
                 f"every episode of {' and of '.join(unmet)} ended before the first change "

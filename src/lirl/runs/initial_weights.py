@@ -86,8 +86,10 @@ def load_initial_weights(agent: Any, config: RunConfig) -> None:
             )
         saved_agent, policy = pretrained_policy(source.removeprefix(PREFIX))
         modules = agent.policy_modules()
+        if getattr(modules["encoder"], "stall_clock", False):
+            policy = _with_stall_clock_input(policy, modules.state_dict())
         with refused_unless_it_fits(Path(source), f"the {saved_agent} policy"):
-            modules.load_state_dict(_with_stall_clock_input(policy, modules.state_dict()))
+            modules.load_state_dict(policy)
         return
     checkpoint, state = _saved_state(source)
     saved = _saved_config(checkpoint, state)
@@ -111,8 +113,9 @@ def load_initial_weights(agent: Any, config: RunConfig) -> None:
 def _with_stall_clock_input(
     saved: dict[str, torch.Tensor], fresh: dict[str, torch.Tensor]
 ) -> dict[str, torch.Tensor]:
-    """``saved`` with a zero column for the stall clock where ``fresh``'s lidar layer reads
-    one input more than the saved one (the clock is its last input); unchanged otherwise."""
+    """``saved`` with a zero column for the stall clock, the last input of ``fresh``'s lidar
+    layer, where the saved layer reads one input fewer (a model trained without the clock);
+    unchanged otherwise."""
     key = "encoder.lidar.0.weight"
     old, new = saved.get(key), fresh.get(key)
     if old is None or new is None or new.shape != (old.shape[0], old.shape[1] + 1):

@@ -223,7 +223,7 @@ def described_training_world(config: RunConfig) -> tuple[str, str | None]:
     )
     clock = world.observation.stall_clock
     if clock is not None:
-        text += f", observing the stall clock (--set observation.stall_clock={clock:g})"
+        text += f", observing a stall clock of {clock:g} s"
     return text, matching_preset(world)
 
 
@@ -235,13 +235,23 @@ def _training_world(config: RunConfig) -> EnvConfig | None:
     return EnvConfig.from_dict(saved)
 
 
-def as_observed_by(world: EnvConfig, controller: Any) -> EnvConfig:
-    """``world`` with the stall clock ``controller``'s policy observes, if it observes one:
-    the clock reads the episode and changes nothing in it, so a policy trained with it is
-    scored in any world as given."""
-    clock = getattr(controller, "stall_clock", None)
-    if clock is None:
+def observed_stall_clock(config: RunConfig) -> float | None:
+    """The ``world.observation.stall_clock`` a run's policy observes (None: no clock)."""
+    world = _training_world(config)
+    return None if world is None else world.observation.stall_clock
+
+
+def as_observed_by(world: EnvConfig, clock: float | None) -> EnvConfig:
+    """``world`` with the stall clock a policy observes (``clock`` seconds; None: none). The
+    clock reads the episode and changes nothing in it, so a policy trained with it is scored
+    in any world as given; a world that names another clock is refused."""
+    if clock is None or world.observation.stall_clock == clock:
         return world
+    if world.observation.stall_clock is not None:
+        raise ValueError(
+            f"observation.stall_clock = {world.observation.stall_clock:g}, but the policy "
+            f"observes a clock of {clock:g} s: leave it unset or set it to {clock:g}"
+        )
     return replace(world, observation=replace(world.observation, stall_clock=clock))
 
 
@@ -255,7 +265,6 @@ def load_policy_controller(
     env.close()
     assert isinstance(env.action_space, gym.spaces.Box)
     trained_on, preset = described_training_world(loaded.config)
-    world = _training_world(loaded.config)
     return PolicyController(
         loaded.agent,
         env.action_space,
@@ -266,5 +275,5 @@ def load_policy_controller(
         trained_preset=preset,
         checkpoint=str(loaded.checkpoint),
         checkpoint_step=loaded.step,
-        stall_clock=None if world is None else world.observation.stall_clock,
+        stall_clock=observed_stall_clock(loaded.config),
     )

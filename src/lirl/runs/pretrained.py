@@ -24,7 +24,12 @@ from lirl.learners.sac import SAC
 from lirl.runs.checkpoint import file_sha256, load_checkpoint, resolve_checkpoint
 from lirl.runs.config import RunConfig, config_from_dict, config_to_dict
 from lirl.runs.factory import make_agent, make_env
-from lirl.runs.policy_controller import PolicyController, described_training_world, load_agent
+from lirl.runs.policy_controller import (
+    PolicyController,
+    described_training_world,
+    load_agent,
+    observed_stall_clock,
+)
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 PREFIX = "pretrained:"
@@ -123,6 +128,7 @@ def load_pretrained(
         seed=seed,
         trained_preset=trained_preset,
         recommended_presets=recommended_presets(name, models_dir),
+        stall_clock=observed_stall_clock(config),
         checkpoint=str(models_dir / f"{name}.pt"),
         checkpoint_step=int(steps) if isinstance(steps, int) else None,
     )
