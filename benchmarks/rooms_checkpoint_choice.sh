@@ -18,6 +18,10 @@
 # mean action is closer to the actions it trained with,
 #   benchmarks/rooms_checkpoint_choice.sh 0 runs/rooms-entropy4 350000 --set sac.target_entropy=-4
 #
+# FINAL=0 scores the chosen checkpoint only (a lever's arm: the scoring of one checkpoint
+# takes about 50 minutes, as long as the fine-tune); SAMPLED=N sets the sampled episodes per
+# map (escape_when_stuck.sh, default 3).
+#
 # Writes OUT_ROOT/sSEED/{validation/,run/,best/,final/}. Resumable: run it again after a kill
 # (the training goes on from its last checkpoint; a finished scoring is not redone).
 set -euo pipefail
@@ -26,7 +30,8 @@ shift $(( $# < 3 ? $# : 3 ))
 MAPS=${MAPS:-../shared/maps/rl-cpp}
 out="$root/s$seed"
 source "$(dirname "$0")/finished_stamp.sh"
-stamp="steps=$steps sampled=${SAMPLED:-3} options=${*:-none}"
+FINAL=${FINAL:-1}
+stamp="steps=$steps sampled=${SAMPLED:-3} final=$FINAL options=${*:-none}"
 refuse_other_finish "$out" "$stamp"
 run="$out/run"
 mkdir -p "$out/validation"
@@ -45,5 +50,5 @@ else
 fi
 touch "$out/trained"
 benchmarks/escape_when_stuck.sh "$out/best" "$run/checkpoints/best"
-benchmarks/escape_when_stuck.sh "$out/final" "$run"
+(( FINAL )) && benchmarks/escape_when_stuck.sh "$out/final" "$run"
 mark_finished "$out" "$stamp"
