@@ -38,8 +38,11 @@ bench: $(STAMP)
 # there are copied in first, so a new machine continues the suite instead of redoing them.
 results-small: $(STAMP)
 	mkdir -p runs/exp/small/trials
-	cp -Rn results/small/trials/. runs/exp/small/trials/
-	cp -n results/small/experiment.json runs/exp/small/
+	for trial in results/small/trials/*/; do \
+		here=runs/exp/small/trials/$$(basename $$trial); \
+		[ -f $$here/result.json ] || { rm -rf $$here; cp -R $$trial $$here; }; \
+	done
+	[ -f runs/exp/small/experiment.json ] || cp results/small/experiment.json runs/exp/small/
 	$(BIN)/lirl experiment run all --scale small --out runs/exp/small --cpus-per-trial 1
 	$(BIN)/python benchmarks/export_experiment.py runs/exp/small results/small
 	$(BIN)/lirl experiment report results/small --html
