@@ -101,3 +101,29 @@ def test_status_names_each_trials_state_from_the_folder_alone(tmp_path: Path) ->
         "later-s0": "not started",
     }
     assert "1 finished, 3 under way, 1 not started" in status_text(tmp_path)
+
+
+def test_status_estimates_the_time_left_from_the_finished_trials_of_each_row(
+    tmp_path: Path,
+) -> None:
+    from lirl.experiments.status import status_text
+    from lirl.runs.config import RunConfig
+    from lirl.runs.config_file import write_run_config
+
+    ids = ["sac-office-s0", "sac-office-s1", "sac-outdoor-s0", "ppo-office-s0", "ppo-office-s1"]
+    record_run(tmp_path, "table2", "small", None, ids)
+    for trial_id, spent in (("sac-office-s0", 3000.0), ("ppo-office-s0", 360.0)):
+        _finished(tmp_path, trial_id, trial_id.split("-")[0])
+        path = tmp_path / "trials" / trial_id / "result.json"
+        result = json.loads(path.read_text())
+        result |= {"training": {"train_seconds": spent - 600.0}, "evaluation_seconds": 600.0}
+        path.write_text(json.dumps(result))
+    halfway = tmp_path / "trials" / "sac-office-s1"
+    (halfway / "run" / "checkpoints" / f"step_{500:010d}").mkdir(parents=True)
+    (halfway / "run.toml").write_text(write_run_config(RunConfig(total_steps=1000)))
+    # sac-office-s1 half of its row's 3,000 s, sac-outdoor-s0 its variant's 3,000 s on the
+    # office, ppo-office-s1 its row's 360 s: 4,860 s.
+    assert status_text(tmp_path).splitlines()[-1] == (
+        "left: about 1.4 core-hours for 3 of the 3 unfinished trials, by the finished trials "
+        "of their rows or variants"
+    )

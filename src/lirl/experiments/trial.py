@@ -18,6 +18,7 @@ import csv
 import json
 import os
 import subprocess
+import time
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
@@ -61,6 +62,7 @@ def run_trial(
         (trial_dir / "run.toml").write_text(write_run_config(trial.config))
         training = _train(trial, trial_dir / "run", report, chunks)
     evaluations = {}
+    started = time.monotonic()
     for changed in (False, True) if trial.protocol.changes else (False,):
         for mode in ("mean", "sampled") if trial.trained else ("planner",):
             key = mode + ("_changed" if changed else "")
@@ -77,6 +79,7 @@ def run_trial(
         "protocol": trial.protocol.to_dict(),
         "training": training,
         "evaluations": evaluations,
+        "evaluation_seconds": time.monotonic() - started,
     }
     _write_atomically(trial_dir / RESULT, result)
     report({"phase": "done", "step": training.get("env_steps", 0), **_headline(evaluations)})
