@@ -67,7 +67,7 @@ def test_ppo_loss_is_the_clipped_objective() -> None:
     old_log_prob = torch.randn(6) - 2.0
     adv = torch.randn(6)
     returns = torch.randn(6)
-    batch = RolloutBatch(obs, action, old_log_prob, adv, returns, torch.zeros(6))
+    batch = RolloutBatch(obs, action, old_log_prob, adv, returns)
     total, parts = agent.losses(batch)
     with torch.no_grad():
         mean = agent.policy(obs)

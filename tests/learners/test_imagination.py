@@ -16,11 +16,9 @@ from lirl.learners.lirl.lim_imagination import (
     Imagination,
     imagined_count,
     is_imagined,
-    mix_batches,
     sac_policy,
 )
 from lirl.learners.lirl.lim_world_model import IMAGINED, WorldModel
-from lirl.learners.replay import Batch
 from lirl.learners.sac import SAC
 from tests.learning_fixtures import MAP_SPACE
 
@@ -33,14 +31,6 @@ def map_obs(n: int, seed: int) -> dict[str, torch.Tensor]:
         "maps": torch.randint(0, 256, (n, 12, 16, 16), dtype=torch.uint8, generator=g),
         "lidar": torch.rand(n, 8, generator=g),
     }
-
-
-def real_batch(n: int, weight: bool = False) -> Batch:
-    return Batch(
-        obs=map_obs(n, 0), action=torch.zeros(n, 2), reward=torch.arange(n, dtype=torch.float32),
-        next_obs=map_obs(n, 1), terminated=torch.zeros(n), env_index=np.zeros(n, dtype=np.int64),
-        slot=np.arange(n), weight=torch.full((n,), 0.5) if weight else None,
-    )  # fmt: skip
 
 
 @pytest.fixture
@@ -60,42 +50,13 @@ def policy() -> object:
 
 @pytest.mark.parametrize("size", [1, 7, 64, 128, 256])
 @pytest.mark.parametrize("share", [0.0, 0.3, 0.5])
-def test_each_mixed_batch_holds_exactly_the_imagined_share(
-    imagination: Imagination, size: int, share: float
-) -> None:
-    n = imagined_count(size, share)
-    assert n == round(share * size + 1e-9)  # 0.3 · 128 = 38.4 → 38
-    batch = mix_batches(real_batch(size), imagination.transitions(policy(), n), share)
-    assert len(batch) == size
-    assert int(is_imagined(batch).sum()) == n
-    # Real rows come first and are the real ones, in order.
-    assert np.array_equal(batch.slot[: size - n], np.arange(size - n))
-    assert torch.equal(batch.reward[: size - n], torch.arange(size - n, dtype=torch.float32))
+def test_the_imagined_share_of_a_batch_rounds_to_the_nearest_row(size: int, share: float) -> None:
+    # The agent's sampler fills this many rows of each batch with imagination
+    # (tests/learners/test_lirl.py holds it to that on whole batches).
+    assert imagined_count(size, share) == round(share * size + 1e-9)  # 0.3 · 128 = 38.4 → 38
 
 
-def test_augment_makes_a_full_batch_from_the_real_rows_it_needs(imagination: Imagination) -> None:
-    n = imagined_count(128, 0.3)
-    batch = imagination.augment(real_batch(128 - n), policy(), batch_size=128)
-    assert len(batch) == 128 and int(is_imagined(batch).sum()) == n == 38
-    assert isinstance(batch.obs, dict) and batch.obs["maps"].dtype == torch.uint8
-
-
-def test_imagined_rows_weigh_one_beside_importance_weighted_real_rows(
-    imagination: Imagination,
-) -> None:
-    batch = mix_batches(real_batch(10, weight=True), imagination.transitions(policy(), 3), 0.3)
-    assert batch.weight is not None
-    assert torch.equal(batch.weight, torch.tensor([0.5] * 7 + [1.0] * 3))
-
-
-def test_mixing_refuses_too_few_rows_and_a_one_sided_discount(imagination: Imagination) -> None:
-    imagined = imagination.transitions(policy(), 2)
-    with pytest.raises(ValueError, match="needs 7 real and 3 imagined rows, got 10 and 2"):
-        mix_batches(real_batch(10), imagined, 0.3)
-    real = real_batch(10)
-    real.discount = torch.full((10,), 0.99)
-    with pytest.raises(ValueError, match="discount"):
-        mix_batches(real, imagination.transitions(policy(), 3), 0.3)
+def test_an_imagined_share_of_the_whole_batch_is_refused() -> None:
     with pytest.raises(ValueError, match="share"):
         imagined_count(10, 1.0)
 

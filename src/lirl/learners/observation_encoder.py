@@ -104,7 +104,6 @@ class MapLidarEncoder(nn.Module):
             nn.ReLU(inplace=True),
         )
         self.feature_dim = config.feature_dim
-        self.conv_flops_per_sample = _conv_flops(self.cnn, height)
 
     def forward(self, obs: Observation) -> torch.Tensor:
         """Features of ``obs``; its maps as uint8 bytes, or as :func:`scale_maps` made them
@@ -126,18 +125,6 @@ def scale_maps(maps: torch.Tensor) -> torch.Tensor:
     if maps.dtype != torch.uint8:
         return maps
     return maps.contiguous(memory_format=torch.channels_last).float().mul_(1.0 / 255.0)
-
-
-def _conv_flops(cnn: nn.Sequential, side: int) -> int:
-    """Multiply-adds ×2 of the convolution stack for one sample (for the speed benchmark)."""
-    flops = 0
-    for layer in cnn:
-        if isinstance(layer, nn.Conv2d):
-            k = layer.kernel_size[0]
-            side = (side - k) // layer.stride[0] + 1
-            per_output = layer.in_channels // layer.groups * k * k
-            flops += 2 * layer.out_channels * side * side * per_output
-    return flops
 
 
 def make_encoder(space: gym.Space[Any], config: EncoderConfig) -> MapLidarEncoder | FlatEncoder:

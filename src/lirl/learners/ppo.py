@@ -59,7 +59,6 @@ class RolloutBatch:
     log_prob: torch.Tensor
     advantage: torch.Tensor
     returns: torch.Tensor
-    old_value: torch.Tensor
 
 
 class PPO:
@@ -192,7 +191,7 @@ def _minibatch(rollout: dict[str, Any], idx: np.ndarray, device: torch.device) -
     picked = {k: v[idx] for k, v in obs.items()} if isinstance(obs, dict) else obs[idx]
     t = {
         k: torch.from_numpy(rollout[k][idx]).to(device)
-        for k in ("action", "log_prob", "value", "advantage", "returns")
+        for k in ("action", "log_prob", "advantage", "returns")
     }
     return RolloutBatch(
         obs=to_tensor(picked, device),
@@ -200,5 +199,4 @@ def _minibatch(rollout: dict[str, Any], idx: np.ndarray, device: torch.device) -
         log_prob=t["log_prob"],
         advantage=t["advantage"],
         returns=t["returns"],
-        old_value=t["value"],
     )

@@ -113,7 +113,6 @@ class GoalDriver:
         self._last_forward = 0.0
         self._no_progress_bound = self.config.max_no_progress_steps
         self._reset_goal_watch()
-        self.replans = 0
         self.given_up = 0  # goals abandoned after they were set (no route, bounds)
 
     def _reset_goal_watch(self) -> None:
@@ -147,7 +146,7 @@ class GoalDriver:
         self.source.reset(self.known, pose)
         self.goal = None
         self.done = False
-        self.replans = self.given_up = 0
+        self.given_up = 0
         self._bumps = self._blocked_replans = 0
         self._last_forward = 0.0
         self._reset_goal_watch()
@@ -197,7 +196,6 @@ class GoalDriver:
             elif self.source.goal_obsolete(self.goal):
                 self._drop_goal()
             elif self.follower.blocked or collided or (changed and not self._route_clear()):
-                self.replans += 1
                 # A route the follower keeps refusing without moving would stall the episode.
                 self._blocked_replans += int(self.follower.blocked)
                 if self._blocked_replans > 5 and self.known.forget_bumps():

@@ -15,7 +15,6 @@ class RandomWalk:
     """
 
     def __init__(self, seed: int | None = None) -> None:
-        self._seed = seed
         self.rng = np.random.default_rng(seed)
         self._turn_left = 0.0
         self._w_max = 1.0

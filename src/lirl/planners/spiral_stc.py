@@ -56,7 +56,6 @@ class SpiralSTC:
         self.pos = start
         self.visited[start[0] // 2, start[1] // 2] = True
         self.finished = False
-        self._moved = False
 
     def _free_sub(self, i: int, j: int) -> bool:
         return 0 <= i < self.shape[0] and 0 <= j < self.shape[1] and self.is_free(i, j)
@@ -99,7 +98,6 @@ class SpiralSTC:
         else:
             d = m
         self.pos = (i + DIRS[d][0], j + DIRS[d][1])
-        self._moved = True
         if self.pos == self.start:
             self.finished = True
             return None

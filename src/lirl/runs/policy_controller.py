@@ -169,12 +169,6 @@ def _saved_step(path: Path, state: dict[str, Any]) -> int | None:
     return step if isinstance(step, int) else None
 
 
-def restore_agent(path: Path, device: str = "cpu") -> tuple[Agent, RunConfig]:
-    """Rebuild the agent saved in checkpoint ``path``; a state that does not fit is refused."""
-    agent, config, _ = _restore_with_step(path, device)
-    return agent, config
-
-
 def _restore_with_step(path: Path, device: str) -> tuple[Agent, RunConfig, int | None]:
     state, _ = load_checkpoint(path, with_buffer=False)
     config = _config_of(path, state)

@@ -289,9 +289,8 @@ class World:
         self.collisions = 0
         self.sim_time = 0.0
         self.depths = np.zeros(config.lidar.beams, dtype=np.float64)
-        first = self.advance(0.0, 0.0, 0.0)
+        self.advance(0.0, 0.0, 0.0)  # the start pose's sensing and painting
         self.total_variation = kernels.total_variation(self.covered, 0, shape[0], 0, shape[1])
-        self.initial_cells = first.new_cells
 
     # --- geometry -----------------------------------------------------------------
     def cell_of(self, x: float, y: float) -> tuple[int, int]:

@@ -18,8 +18,9 @@
    were rolled by a policy at most ``rollout_every`` − 1 updates old. Starts are
    refreshed (step 1) when a rollout is due, so each rollout starts from latents at
    most τ_update env steps old. With ``rollout_every`` = 1 every batch rolls afresh.
-4. :func:`mix_batches` makes a training batch of which exactly
-   :func:`imagined_count` (= round(γ_im · B), γ_im = 0.3) rows are imagined.
+4. The agent's sampler (:class:`~lirl.learners.lirl.agent.LirlSampler`) draws B − n real
+   rows and appends n = :func:`imagined_count` (B, γ_im) = round(γ_im · B) imagined ones
+   (γ_im = 0.3).
 
 Imagined rows carry ``env_index == slot == -1``: a prioritised replay must not
 update priorities for them, and a multi-step return estimator has no stored
@@ -68,25 +69,6 @@ def _rows(batch: Batch, n: int | slice | torch.Tensor) -> Batch:
         weight=None if batch.weight is None else batch.weight[pick],
         discount=None if batch.discount is None else batch.discount[pick],
     )
-
-
-def mix_batches(real: Batch, imagined: Batch, share: float, batch_size: int | None = None) -> Batch:
-    """A batch of ``batch_size`` (default ``len(real)``) rows: the first B − n real rows,
-    then the first n = :func:`imagined_count` (B, share) imagined ones.
-
-    Sample ``real`` at B − n rows to waste none. Imagined rows get weight 1 where the
-    real ones carry importance weights; a ``discount`` (an n-step target's γ^n) must be
-    set on both parts or neither, since only its producer knows γ.
-    """
-    size = len(real) if batch_size is None else batch_size
-    n_imagined = imagined_count(size, share)
-    n_real = size - n_imagined
-    if len(real) < n_real or len(imagined) < n_imagined:
-        raise ValueError(
-            f"a batch of {size} with imagined share {share} needs {n_real} real and "
-            f"{n_imagined} imagined rows, got {len(real)} and {len(imagined)}"
-        )
-    return concat_batches(_rows(real, n_real), _rows(imagined, n_imagined))
 
 
 def is_imagined(batch: Batch) -> np.ndarray:
@@ -178,13 +160,6 @@ class Imagination:
             pool = fresh if pool is None or len(pool) == 0 else concat_batches(pool, fresh)
         self.pool = _rows(pool, slice(n, None))
         return _rows(pool, n)
-
-    def augment(self, real: Batch, policy: Policy, batch_size: int) -> Batch:
-        """``real`` (≥ B − n rows) plus n imagined rows: a batch of ``batch_size`` (line 13)."""
-        n = imagined_count(batch_size, self.config.imagined_share)
-        return mix_batches(
-            real, self.transitions(policy, n), self.config.imagined_share, batch_size
-        )
 
     # -- state -----------------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
