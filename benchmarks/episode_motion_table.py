@@ -13,7 +13,7 @@ import statistics
 from collections import Counter
 from pathlib import Path
 
-from lirl.experiments.report import ENDS, Trials
+from lirl.experiments.report.pooled import ENDS, Trials
 
 
 def main() -> None:

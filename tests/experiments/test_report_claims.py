@@ -6,7 +6,9 @@ import json
 from pathlib import Path
 
 from lirl.experiments.manifest import record_run
-from lirl.experiments.report import Report, Trials, _claim_evaluated
+from lirl.experiments.report.claims import claim_evaluated
+from lirl.experiments.report.document import Report
+from lirl.experiments.report.pooled import Trials
 
 CLAIM = {
     "text": "A covers more than B",
@@ -35,7 +37,7 @@ def _experiment(out: Path, coverage: dict[tuple[str, str], list[float]]) -> Tria
 
 def _verdict(trials: Trials) -> str:
     report = Report(trials, trials.out / "figures")
-    _claim_evaluated(report, CLAIM, "warehouse")
+    claim_evaluated(report, CLAIM, "warehouse")
     return report.markdown()
 
 
@@ -70,14 +72,14 @@ def test_an_equal_steps_claim_with_one_value_a_side_is_not_settled(tmp_path: Pat
 
 
 def test_table3_reads_each_ablation_at_equal_steps_in_both_action_modes(tmp_path: Path) -> None:
-    from lirl.experiments.report import _table3
+    from lirl.experiments.report import table3
     from lirl.experiments.spec import load_experiment
 
     coverage = {("lirl", "mean"): [40, 42, 44], ("lirl", "sampled"): [80, 81, 82]}
     coverage |= {("no-maer", "mean"): [20, 21, 22], ("no-maer", "sampled"): [60, 61, 62]}
     trials = _experiment(tmp_path, coverage)
     report = Report(trials, tmp_path / "figures")
-    _table3(report, load_experiment("table3"))
+    table3.write_section(report, load_experiment("table3"))
     text = report.markdown()
     assert "| no-maer | n/a [+16.5 %] | n/a [+71.4 %] | n/a | -50.0 % | -24.7 % |" in text
     assert "covers more than LIRL without MAER.** Holds at this scale" in text
@@ -95,14 +97,14 @@ def test_a_claim_that_does_not_hold_carries_its_caveat_and_one_that_holds_does_n
         ("fails", {**apart, ("a", "sampled"): [10, 11, 12]}, True),
     ):
         report = Report(_experiment(tmp_path / name, coverage), tmp_path / "figures")
-        _claim_evaluated(report, claim, "warehouse")
+        claim_evaluated(report, claim, "warehouse")
         assert (
             "Why it might not (a reading, not a test): the model is young." in report.markdown()
         ) == shown
 
 
 def test_a_best_claim_is_checked_in_both_action_modes(tmp_path: Path) -> None:
-    from lirl.experiments.report import _claim_best
+    from lirl.experiments.report.table2 import _claim_best
     from lirl.experiments.spec import Experiment
 
     claim = {"text": "A beats everyone", "kind": "best", "agent": "a"}
@@ -129,7 +131,7 @@ def test_a_best_claim_is_checked_in_both_action_modes(tmp_path: Path) -> None:
 def test_a_planner_beating_the_claims_agent_names_the_agents_action_mode(
     tmp_path: Path,
 ) -> None:
-    from lirl.experiments.report import _claim_best
+    from lirl.experiments.report.table2 import _claim_best
     from lirl.experiments.spec import Experiment
 
     claim = {"text": "A beats everyone", "kind": "best", "agent": "a"}
@@ -163,14 +165,14 @@ def _fig5_trial(out: Path, agent: str, minutes: list[float], kept: float) -> Non
 
 def _fig5_text(out: Path, lirl_minutes: list[float], sac_minutes: list[float]) -> str:
     """Fig. 5's section for LIRL keeping all its coverage and SAC keeping 80 % of it."""
-    from lirl.experiments.report import _fig5
+    from lirl.experiments.report import fig5
     from lirl.experiments.spec import load_experiment
 
     _fig5_trial(out, "lirl", lirl_minutes, kept=1.0)
     _fig5_trial(out, "sac", sac_minutes, kept=0.8)
     record_run(out, "fig5", "small", None, ["lirl", "sac"])
     report = Report(Trials(out), out / "figures")
-    _fig5(report, load_experiment("fig5"))
+    fig5.write_section(report, load_experiment("fig5"))
     return report.markdown()
 
 
@@ -192,7 +194,7 @@ def test_fig5_compares_what_two_agents_kept_once_both_met_a_change(tmp_path: Pat
 
 
 def test_a_single_value_is_shown_without_an_interval() -> None:
-    from lirl.experiments.report import Stat
+    from lirl.experiments.report.pooled import Stat
 
     assert Stat.of([42.5]).text() == "42.5 (no interval)"
     assert Stat.of([42.5, None, None]).text() == "42.5 (1 of 3, no interval)"

@@ -1,0 +1,84 @@
+"""The experiment report: the paper's tables and figures from the trials, beside the paper's.
+
+``lirl experiment report DIR`` reads what ``lirl experiment run`` left in ``DIR`` and writes
+``report.md`` (figures as PNG beside it) and, with ``--html``, one self-contained
+``report.html``. Every number is computed here from the trials' evaluation files; each
+claim of the paper gets a verdict the numbers decide (holds, does not hold, inconclusive
+at this scale) with the reason. Nothing is written by hand. One module per part of the
+paper (``table2``, ``fig4``, ``fig5``, ``table3``), on the pooled statistics
+(``pooled``), the verdicts (``claims``) and the document (``document``).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+
+from lirl.experiments.report import fig4, fig5, table2, table3
+from lirl.experiments.report.document import Report, write_html
+from lirl.experiments.report.pooled import Trials
+from lirl.experiments.spec import load_experiments, load_scale
+
+SECTIONS = {
+    "table2": table2.write_section,
+    "fig4": fig4.write_section,
+    "fig5": fig5.write_section,
+    "table3": table3.write_section,
+}
+
+
+def write_report(out: Path, html: bool = False) -> list[Path]:
+    """Write ``report.md`` (and ``report.html``) for the experiment folder ``out``."""
+    trials = Trials(out)
+    experiment = load_experiments(trials.manifest.experiments)
+    scale = trials.manifest.scale
+    report = Report(trials, out / "figures")
+    report.add(f"# {experiment.title}", "")
+    report.add(f"Scale **{scale}**: {load_scale(scale)['about']}", "")
+    report.add(f"{len(trials.results)} of {len(trials.manifest.trials)} trials finished.", "")
+    report.add(
+        "An evaluation episode ends at the coverage goal, at the time cap, or stalled: nothing "
+        "new covered for the world's stall time, as when a policy circles over covered ground; "
+        "the tables' last column counts each.",
+        "",
+    )
+    for part in experiment.parts or (experiment,):
+        section = SECTIONS.get(part.name)
+        if section is not None:
+            section(report, part)
+    _wall_clock(report)
+    _footer(report)
+    written = [out / "report.md"]
+    written[0].write_text(report.markdown())
+    if html:
+        written.append(write_html(report, out / "report.html"))
+    return written
+
+
+def _wall_clock(report: Report) -> None:
+    report.add("## Wall-clock and throughput", "")
+    report.add("| trial | env steps | training seconds | env steps / s |", "|---|---|---|---|")
+    for result in report.trials.results.values():
+        training = result.get("training") or {}
+        if training:
+            report.add(
+                f"| {result['id']} | {training['env_steps']} | "
+                f"{training['train_seconds']:.0f} | {training['steps_per_s']:.1f} |"
+            )
+    report.add("")
+
+
+def _footer(report: Report) -> None:
+    manifest = report.trials.manifest
+    runs = manifest.runs
+    loads = ", ".join(f"{r['load']:.1f}" for r in runs)
+    codes = Counter(r.get("code", "not recorded") for r in report.trials.results.values())
+    report.add("---", "")
+    report.add(
+        "Written by `lirl experiment report` from "
+        + ", ".join(f"`{command}`" for command in manifest.commands())
+        + "; trials by code "
+        + ", ".join(f"{code} ({n})" for code, n in codes.most_common())
+        + f"; machine {manifest.machine}; "
+        f"{len(runs)} run(s) of the command, 1-minute load at their start: {loads}."
+    )

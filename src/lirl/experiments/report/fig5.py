@@ -1,0 +1,123 @@
+"""Fig. 5: coverage before and after the obstacles change mid-episode on Map3, the share of
+its coverage each agent keeps, and the claim."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from lirl.experiments.report.claims import verdict
+from lirl.experiments.report.document import Report
+from lirl.experiments.report.pooled import MODES, Stat, compare, stat
+from lirl.experiments.spec import WORLD_NAMES, Experiment
+
+
+def write_section(report: Report, part: Experiment) -> None:
+    import matplotlib.pyplot as plt
+
+    trials = report.trials
+    world = part.worlds[0]
+    report.add(f"## Fig. 5: obstacles changing mid-episode on {WORLD_NAMES[world]}", "")
+    times = sorted(
+        {c.time / 60.0 for r in trials.results.values() if r["world"] == world for c in _changes(r)}
+    )
+    report.add(
+        "Mean coverage over time with the changes (solid) and without (dashed), same map "
+        "and seeds; changes at " + ", ".join(f"{t:.1f}" for t in times) + " min. Met: the "
+        "episodes still running at the first change (one that reached its goal or stalled "
+        "before it never met a change). Kept: final coverage with the changes over final "
+        "coverage without, per cent, over the episodes that met a change.",
+        "",
+    )
+    first = times[0] if times else math.inf
+    fig, axis = plt.subplots(figsize=(8, 4.5))
+    report.add(
+        "| agent | actions | coverage without | coverage with | met | kept | paper |",
+        "|---|---|---|---|---|---|---|",
+    )
+    kept: dict[str, Stat] = {}
+    met_any: dict[str, bool] = {}  # whether any episode of the agent's met a change
+    for agent in [*part.variants, *part.planners]:
+        for key in ("mean", "sampled") if agent in part.variants else ("planner",):
+            plain = trials.pooled(agent, world, key)
+            changed = trials.pooled(agent, world, f"{key}_changed")
+            if not plain or not changed:
+                continue
+            # An episode without its length (written before it was recorded) counts as met.
+            met = [
+                (p, c)
+                for p, c in zip(plain, changed, strict=True)
+                if c.get("sim_time_min", math.inf) >= first
+            ]
+            share = Stat.of(
+                100.0 * c["coverage"] / p["coverage"] if p["coverage"] else math.nan for p, c in met
+            )
+            paper = (
+                part.paper.get(world, {}).get(agent, {}).get("kept", "") if key != "sampled" else ""
+            )
+            report.add(
+                f"| {agent} | {MODES[key]} | {stat(plain, 'coverage').text()} | "
+                f"{stat(changed, 'coverage').text()} | {len(met)} of {len(changed)} | "
+                f"{share.text() if met else 'n/a'} | {paper} |"
+            )
+            if key == "sampled":
+                continue
+            kept[agent], met_any[agent] = share, bool(met)
+            (line,) = axis.plot(*_mean_curve(changed), label=agent)
+            axis.plot(*_mean_curve(plain), color=line.get_color(), ls="--", lw=0.8)
+    report.add("")
+    if not kept:
+        plt.close(fig)
+        report.add("No finished trial with the changes yet: no curve to draw.", "")
+    else:
+        for t in times:
+            axis.axvline(t, color="grey", lw=0.8)
+        axis.set_xlabel("minutes")
+        axis.set_ylabel("coverage %")
+        axis.legend(fontsize=8)
+        report.figure(fig, "fig5_changes", "coverage before and after the changes")
+    for claim in part.claims:
+        a, b = kept.get(claim["agent"]), kept.get(claim["against"])
+        if a is None or b is None:
+            absent = [x for x in (claim["agent"], claim["against"]) if x not in kept]
+            reason = f"no finished trial of {' or '.join(absent)} with the changes yet."
+            verdict(report, claim, "inconclusive", reason)
+            continue
+        unmet = [x for x in (claim["agent"], claim["against"]) if not met_any[x]]
+        if unmet:
+            reason = (
+                f"every episode of {' and of '.join(unmet)} ended before the first change "
+                f"({first:.1f} min), so no change met it."
+            )
+            verdict(report, claim, "inconclusive", reason)
+            continue
+        outcome = compare(a, b, "higher")
+        verdict(
+            report,
+            claim,
+            outcome,
+            f"{claim['agent']} keeps {a.text()} %, {claim['against']} {b.text()} % "
+            f"(episodes that met a change: {a.n}, {b.n}).",
+        )
+
+
+def _changes(result: dict[str, Any]) -> list[Any]:
+    from lirl.world.config import ObstacleChange
+
+    return [
+        ObstacleChange(**{**c, "geometry": tuple(c["geometry"])})
+        for c in result["protocol"].get("changes", ())
+    ]
+
+
+def _mean_curve(episodes: list[dict[str, Any]]) -> tuple[np.ndarray, np.ndarray]:
+    """Coverage (per cent) against minutes, averaged over episodes on a shared time grid."""
+    end = max(c[-1][0] for e in episodes for c in [e["curve"]])
+    grid = np.linspace(0.0, end, 200)
+    ys = [
+        np.interp(grid, [p[0] for p in e["curve"]], [100.0 * p[1] for p in e["curve"]])
+        for e in episodes
+    ]
+    return grid, np.mean(ys, axis=0)
