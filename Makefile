@@ -39,8 +39,9 @@ bench: $(STAMP)
 results-small: $(STAMP)
 	mkdir -p runs/exp/small/trials
 	for trial in results/small/trials/*/; do \
-		here=runs/exp/small/trials/$$(basename $$trial); \
-		[ -f $$here/result.json ] || { rm -rf $$here; cp -R $$trial $$here; }; \
+		[ -d "$$trial" ] || continue; \
+		here="runs/exp/small/trials/$$(basename "$$trial")"; \
+		[ -f "$$here/result.json" ] || { rm -rf "$$here" && cp -R "$$trial" "$$here"; } || exit 1; \
 	done
 	[ -f runs/exp/small/experiment.json ] || cp results/small/experiment.json runs/exp/small/
 	$(BIN)/lirl experiment run all --scale small --out runs/exp/small --cpus-per-trial 1

@@ -14,7 +14,7 @@ root=$1 steps=${2:-350000} report=${3:-results/rooms-choice}
 mkdir -p "$root"
 [[ -d "$report/runs" ]] && benchmarks/kept_runs.sh restore "$report/runs" "$root"
 for seed in 0 1 2; do
-    echo "benchmarks/rooms_checkpoint_choice.sh $seed $root $steps"
+    echo "FINAL=1 benchmarks/rooms_checkpoint_choice.sh $seed $root $steps"  # both: the choice
 done | benchmarks/job_queue.sh "$root/logs" || failed=$?  # keep what did finish
 mkdir -p "$report"
 benchmarks/kept_runs.sh keep "$root" "$report/runs"

@@ -111,19 +111,27 @@ def test_status_estimates_the_time_left_from_the_finished_trials_of_each_row(
     from lirl.runs.config_file import write_run_config
 
     ids = ["sac-office-s0", "sac-office-s1", "sac-outdoor-s0", "ppo-office-s0", "ppo-office-s1"]
+    ids += ["spiral-stc-office", "spiral-stc-warehouse"]
     record_run(tmp_path, "table2", "small", None, ids)
-    for trial_id, spent in (("sac-office-s0", 3000.0), ("ppo-office-s0", 360.0)):
-        _finished(tmp_path, trial_id, trial_id.split("-")[0])
+    for trial_id, trained, evaluated in (
+        ("sac-office-s0", 2400.0, 600.0),
+        ("ppo-office-s0", 100.0, None),  # finished before evaluations were timed
+        ("spiral-stc-office", 0.0, None),  # a planner, untimed: no basis
+    ):
+        _finished(tmp_path, trial_id, trial_id.rsplit("-", 2)[0])
         path = tmp_path / "trials" / trial_id / "result.json"
-        result = json.loads(path.read_text())
-        result |= {"training": {"train_seconds": spent - 600.0}, "evaluation_seconds": 600.0}
+        result = json.loads(path.read_text()) | {"training": {"train_seconds": trained}}
+        if evaluated is not None:
+            result["evaluation_seconds"] = evaluated
         path.write_text(json.dumps(result))
     halfway = tmp_path / "trials" / "sac-office-s1"
     (halfway / "run" / "checkpoints" / f"step_{500:010d}").mkdir(parents=True)
     (halfway / "run.toml").write_text(write_run_config(RunConfig(total_steps=1000)))
-    # sac-office-s1 half of its row's 3,000 s, sac-outdoor-s0 its variant's 3,000 s on the
-    # office, ppo-office-s1 its row's 360 s: 4,860 s.
+    # sac-office-s1: half its row's training and all its evaluation, 1,200 + 600 s;
+    # sac-outdoor-s0: its variant's on the office, 3,000 s; ppo-office-s1: its row's training
+    # only, 100 s; spiral-stc-warehouse: nothing to go by. 4,900 s.
     assert status_text(tmp_path).splitlines()[-1] == (
-        "left: about 1.4 core-hours for 3 of the 3 unfinished trials, by the finished trials "
-        "of their rows or variants"
+        "left: about 1.4 core-hours for 3 of the 4 unfinished trials, by the finished trials "
+        "of their rows or variants (evaluation left out where none of those timed it); 1 have "
+        "no finished trial of their variant to go by"
     )

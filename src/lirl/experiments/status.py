@@ -12,11 +12,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from lirl.experiments.manifest import read_manifest
+from lirl.experiments.spec import WORLD_NAMES
 from lirl.experiments.trial import finished, trained_to
 from lirl.runs.config_file import read_run_config
 
 ROW = re.compile(r"-s\d+$")  # a trial id less its seed: its row (agent and world)
-WORLD = re.compile(r"-(office|warehouse|outdoor)$")  # a row less its world: its variant
+WORLD = re.compile(f"-({'|'.join(WORLD_NAMES)})$")  # a row less its world: its variant
 
 
 @dataclass(frozen=True)
@@ -29,8 +30,8 @@ class TrialStatus:
     state: str
     step: int = 0
     total: int = 0
-    seconds: float = 0.0  # a finished trial's training and evaluation seconds
-    evaluation_timed: bool = True  # False: finished before evaluations were timed
+    train_seconds: float = 0.0  # a finished trial's
+    eval_seconds: float | None = None  # a finished trial's (None: finished before it was timed)
 
     def text(self) -> str:
         if self.total and self.step < self.total:
@@ -46,10 +47,9 @@ def folder_status(out: Path) -> list[TrialStatus]:
         folder = out / "trials" / trial_id
         result = finished(folder)
         if result is not None:
-            spent = result.get("training", {}).get("train_seconds", 0.0)
-            spent += result.get("evaluation_seconds", 0.0)
-            timed = "evaluation_seconds" in result
-            found.append(TrialStatus(trial_id, "finished", seconds=spent, evaluation_timed=timed))
+            trained = (result.get("training") or {}).get("train_seconds", 0.0)
+            evaluated = result.get("evaluation_seconds")
+            found.append(TrialStatus(trial_id, "finished", 0, 0, trained, evaluated))
         elif (folder / "run.toml").is_file():
             total = read_run_config(folder / "run.toml").total_steps
             found.append(TrialStatus(trial_id, "under way", trained_to(folder / "run"), total))
@@ -82,30 +82,34 @@ def status_text(out: Path) -> str:
 
 
 def _time_left(trials: list[TrialStatus], left: list[TrialStatus]) -> str:
-    """What the unfinished trials should take on one core, from the finished trials of their
-    rows (the same variant on the same world: a seed costs what its row's seeds cost) or,
-    lacking those, of their variant on another world, less the training an unfinished one
-    has done. A trial finished before its evaluation was timed counts its training alone,
-    so the estimate is low by that evaluation."""
-    spent_by: dict[str, list[float]] = {}
+    """What the unfinished trials should take on one core: the mean training seconds of the
+    finished trials of their rows (the same variant on the same world: a seed costs what its
+    row's seeds cost) or, lacking those, of their variant on another world, times the share
+    of training still to do, plus those trials' mean evaluation seconds where any timed it.
+    A finished trial that timed neither (a planner's, before evaluations were timed) is no
+    basis; where none timed its evaluation, the estimate leaves evaluation out and says so."""
+    basis: dict[str, list[TrialStatus]] = {}
     for t in trials:
-        if t.state == "finished":
+        if t.state == "finished" and (t.train_seconds > 0 or t.eval_seconds is not None):
             row = ROW.sub("", t.id)
             for key in {row, WORLD.sub("", row)}:
-                spent_by.setdefault(key, []).append(t.seconds)
-    untimed = any(t.state == "finished" and not t.evaluation_timed for t in trials)
-    hours, guessed = 0.0, 0
+                basis.setdefault(key, []).append(t)
+    seconds, guessed, untimed = 0.0, 0, False
     for t in left:
         row = ROW.sub("", t.id)
-        spent = spent_by.get(row) or spent_by.get(WORLD.sub("", row))
-        if spent:
-            done = t.step / t.total if t.total else 0.0
-            hours += sum(spent) / len(spent) * (1.0 - done) / 3600.0
-            guessed += 1
-    text = f"left: about {hours:.1f} core-hours for {guessed} of the {len(left)} unfinished"
-    text += " trials, by the finished trials of their rows or variants"
+        like = basis.get(row) or basis.get(WORLD.sub("", row))
+        if not like:
+            continue
+        to_train = 1.0 - min(t.step / t.total, 1.0) if t.total else 1.0
+        seconds += to_train * sum(s.train_seconds for s in like) / len(like)
+        timed = [s.eval_seconds for s in like if s.eval_seconds is not None]
+        seconds += sum(timed) / len(timed) if timed else 0.0
+        untimed |= not timed
+        guessed += 1
+    text = f"left: about {seconds / 3600:.1f} core-hours for {guessed} of the {len(left)} "
+    text += "unfinished trials, by the finished trials of their rows or variants"
     if untimed:
-        text += " (training alone, where a trial finished before its evaluation was timed)"
+        text += " (evaluation left out where none of those timed it)"
     if guessed < len(left):
         text += f"; {len(left) - guessed} have no finished trial of their variant to go by"
     return text

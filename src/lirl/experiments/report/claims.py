@@ -1,5 +1,6 @@
 """A claim's verdict in words (holds, does not hold, inconclusive at this scale, with the
-reason), and the claim every part of the paper makes at equal env steps."""
+reason), how several outcomes combine, and the claim at equal env steps that Fig. 4 and
+Table 3 both make."""
 
 from __future__ import annotations
 

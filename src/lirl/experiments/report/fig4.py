@@ -15,6 +15,8 @@ from lirl.experiments.spec import WORLD_NAMES, Experiment
 
 REFERENCES = ("lirl", "sac")  # drawn beside an experiment's own variants: the paper's claim
 
+X_AXES = {"episodes": "training episode", "steps": "env steps", "minutes": "training minutes"}
+
 
 def write_section(report: Report, part: Experiment) -> None:
     import matplotlib.pyplot as plt
@@ -121,9 +123,6 @@ def _claim_sooner(
 def _first_at(values: np.ndarray, level: float) -> float | None:
     above = np.flatnonzero(values >= level)
     return float(above[0] + 1) if above.size else None
-
-
-X_AXES = {"episodes": "training episode", "steps": "env steps", "minutes": "training minutes"}
 
 
 def _band(axis: Any, curves: list[Curve], xs: str, label: str, colour: Any) -> None:
