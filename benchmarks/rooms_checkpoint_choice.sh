@@ -19,11 +19,12 @@
 #   benchmarks/rooms_checkpoint_choice.sh 0 runs/rooms-entropy4 350000 --set sac.target_entropy=-4
 #
 # FINAL=0 scores the chosen checkpoint only (a lever's arm: scoring one checkpoint took
-# about 55 minutes, longer than the fine-tune, docs/training.md); SAMPLED=N sets the sampled episodes per
-# map (escape_when_stuck.sh, default 3).
+# about 55 minutes, longer than the fine-tune, docs/training.md); SAMPLED=N sets the
+# sampled episodes per map (escape_when_stuck.sh, default 3).
 #
-# Writes OUT_ROOT/sSEED/{validation/,run/,best/,final/} (final/ unless FINAL=0). Resumable: run it again after a kill
-# (the training goes on from its last checkpoint; a finished scoring is not redone).
+# Writes OUT_ROOT/sSEED/{validation/,run/,best/,final/} (final/ unless FINAL=0). Resumable:
+# run it again after a kill (the training goes on from its last checkpoint; a finished
+# scoring is not redone).
 set -euo pipefail
 seed=$1 root=$2 steps=${3:-350000}
 shift $(( $# < 3 ? $# : 3 ))
