@@ -135,3 +135,25 @@ def test_status_estimates_the_time_left_from_the_finished_trials_of_each_row(
         "of their rows or variants (evaluation left out where none of those timed it); 1 have "
         "no finished trial of their variant to go by"
     )
+
+
+def test_the_throughput_table_gives_each_trials_training_and_evaluation_seconds(
+    tmp_path: Path,
+) -> None:
+    record_run(tmp_path, "table2", "small", None, ["sac-warehouse-s0", "spiral-stc-warehouse"])
+    _finished(tmp_path, "sac-warehouse-s0", "sac")
+    _finished(tmp_path, "spiral-stc-warehouse", "spiral-stc")
+    timing = {
+        "sac-warehouse-s0": {
+            "training": {"env_steps": 15000, "train_seconds": 600.0, "steps_per_s": 25.0},
+            "evaluation_seconds": 123.4,
+        },
+        "spiral-stc-warehouse": {"training": {}, "evaluation_seconds": 45.0},
+    }
+    for trial_id, extra in timing.items():
+        path = tmp_path / "trials" / trial_id / "result.json"
+        path.write_text(json.dumps(json.loads(path.read_text()) | extra))
+    write_report(tmp_path)
+    text = (tmp_path / "report.md").read_text()
+    assert "| sac-warehouse-s0 | 15000 | 600 | 25.0 | 123 |" in text
+    assert "| spiral-stc-warehouse | – | – | – | 45 |" in text

@@ -56,15 +56,24 @@ def write_report(out: Path, html: bool = False) -> list[Path]:
 
 
 def _wall_clock(report: Report) -> None:
+    """Each trial's training and evaluation seconds ("–": finished before evaluations were
+    timed) and env steps per second of training, for readings at equal time."""
     report.add("## Wall-clock and throughput", "")
-    report.add("| trial | env steps | training seconds | env steps / s |", "|---|---|---|---|")
+    report.add(
+        "| trial | env steps | training seconds | env steps / s | evaluation seconds |",
+        "|---|---|---|---|---|",
+    )
     for result in report.trials.results.values():
         training = result.get("training") or {}
+        evaluated = result.get("evaluation_seconds")
+        shown = "–" if evaluated is None else f"{evaluated:.0f}"
         if training:
             report.add(
-                f"| {result['id']} | {training['env_steps']} | "
-                f"{training['train_seconds']:.0f} | {training['steps_per_s']:.1f} |"
+                f"| {result['id']} | {training['env_steps']} | {training['train_seconds']:.0f} "
+                f"| {training['steps_per_s']:.1f} | {shown} |"
             )
+        elif evaluated is not None:  # a planner's row: evaluated only
+            report.add(f"| {result['id']} | – | – | – | {shown} |")
     report.add("")
 
 
