@@ -12,6 +12,7 @@ from lirl.cli import main
 from lirl.learners.config import EncoderConfig, SACConfig
 from lirl.runs.checkpoint import latest_checkpoint, load_checkpoint
 from lirl.runs.config import RunConfig, config_from_dict
+from lirl.runs.config_file import read_curriculum
 from lirl.runs.run_build import build_run
 from lirl.runs.training_loop import train
 from lirl.world.curriculum import CurriculumConfig, Stage
@@ -79,9 +80,6 @@ def test_cli_default_curriculum_and_a_bad_file(
 
 
 def test_map_paths_of_a_curriculum_file_are_relative_to_the_file(tmp_path: Path) -> None:
-    from lirl.runs.config import RunConfig
-    from lirl.runs.config_file import read_curriculum
-
     folder = tmp_path / "curricula"
     folder.mkdir()
     (folder / "maps.toml").write_text(
@@ -91,3 +89,16 @@ def test_map_paths_of_a_curriculum_file_are_relative_to_the_file(tmp_path: Path)
     loaded = read_curriculum(str(folder / "maps.toml"), RunConfig(), Path.cwd())
     assert loaded is not None
     assert loaded.stages[0].maps == (str(tmp_path / "maps" / "a.png"), "/abs/b.png")
+
+
+CURRICULA = sorted((Path(__file__).parents[2] / "benchmarks" / "curricula").glob("*.toml"))
+HELD_OUT = {"train_1_4", "train_2_7", "train_2_8", "train_3_6"}
+
+
+@pytest.mark.parametrize("path", CURRICULA, ids=lambda path: path.name)
+def test_every_curriculum_file_reads_and_trains_on_no_held_out_map(path: Path) -> None:
+    loaded = read_curriculum(str(path), RunConfig(), Path.cwd())
+    assert loaded is not None
+    names = {Path(m).stem for stage in loaded.stages for m in stage.maps}
+    assert not names & HELD_OUT
+    assert not any(name.startswith("train_4_") for name in names)

@@ -11,6 +11,7 @@ from scipy import ndimage
 
 from lirl.world.config import EnvConfig
 from lirl.world.curriculum import (
+    NO_MAP,
     CurriculumConfig,
     CurriculumEnv,
     CurriculumProgress,
@@ -48,6 +49,8 @@ def test_room_spec_and_stage_errors_name_the_problem() -> None:
         Stage("typo", scenario="offfice")
     with pytest.raises(ValueError, match="unknown keys"):
         CurriculumConfig.from_dict({"stages": [], "windw": 3})
+    with pytest.raises(ValueError, match="curriculum.promote must be one of"):
+        CurriculumConfig((Stage("a", rooms=RoomSpec()),), promote="every-map")
 
 
 def test_config_round_trips_through_a_dict(tmp_path: Path) -> None:
@@ -58,38 +61,70 @@ def test_config_round_trips_through_a_dict(tmp_path: Path) -> None:
     assert goals[-4:] == [0.9, 0.95, 0.97, 0.99]
 
 
-def _progress(window: int = 4, promote_at: float = 0.75) -> CurriculumProgress:
+def _progress(
+    window: int = 4, promote_at: float = 0.75, promote: str = "rate"
+) -> CurriculumProgress:
     stages = (
         Stage("a", rooms=RoomSpec()),
-        Stage("b", rooms=RoomSpec()),
+        Stage("b", maps=("m0.png", "m1.png", "m2.png"), meters_per_pixel=0.05),
         Stage("c", scenario="office"),
     )
-    return CurriculumProgress(CurriculumConfig(stages, window=window, promote_at=promote_at))
+    config = CurriculumConfig(stages, window=window, promote_at=promote_at, promote=promote)
+    return CurriculumProgress(config)
+
+
+def _record(progress: CurriculumProgress, outcome: bool, map_index: int = NO_MAP) -> bool:
+    return progress.record(outcome, progress.stage, map_index)
 
 
 def test_promotion_needs_a_full_window_at_the_rate_and_stops_at_the_last_stage() -> None:
     progress = _progress()
-    assert [progress.record(True) for _ in range(3)] == [False, False, False]
-    assert progress.record(False)  # 3 of 4 = 0.75
+    assert [_record(progress, True) for _ in range(3)] == [False, False, False]
+    assert _record(progress, False)  # 3 of 4 = 0.75
     assert progress.stage == 1 and not progress.recent
     for outcome in (True, False, True, False, True, False):
-        assert not progress.record(outcome)  # never 3 of the last 4
-    assert [progress.record(True) for _ in range(2)] == [False, True]  # T F T T
+        assert not _record(progress, outcome)  # never 3 of the last 4
+    assert [_record(progress, True) for _ in range(2)] == [False, True]  # T F T T
     assert progress.stage == 2
-    assert not any(progress.record(True) for _ in range(10))
+    assert not any(_record(progress, True) for _ in range(10))
     assert progress.stage == 2
+
+
+def test_episodes_begun_on_an_earlier_stage_do_not_count_toward_the_current_one() -> None:
+    progress = _progress()
+    for _ in range(4):
+        _record(progress, True)
+    assert progress.stage == 1
+    # Other envs finish the episodes they began on stage 0, all at the goal.
+    assert not any(progress.record(True, 0) for _ in range(10))
+    assert progress.stage == 1 and not progress.recent
+
+
+def test_every_map_promotes_once_each_map_of_the_stage_reached_its_goal() -> None:
+    progress = _progress(promote="every_map")
+    for _ in range(4):
+        _record(progress, True)  # a stage of random rooms keeps the rate rule
+    assert progress.stage == 1
+    for index in (0, 0, 2, 2, 0):
+        assert not _record(progress, True, index)  # every one a success, map 1 never
+    assert not _record(progress, False, 1)
+    assert _record(progress, True, 1)
+    assert progress.stage == 2 and not progress.completed
 
 
 def test_progress_resumes_exactly() -> None:
-    outcomes = [True, False, True, True, True, False, True, True, True, True]
-    whole = _progress()
-    stages_whole = [(whole.record(o), whole.stage) for o in outcomes]
-    first = _progress()
-    stages_split = [(first.record(o), first.stage) for o in outcomes[:5]]
-    second = _progress()
+    outcomes = [(True, NO_MAP)] * 4 + [(True, 0), (False, 1), (True, 2), (True, 1), (True, 0)]
+    whole = _progress(promote="every_map")
+    stages_whole = [(_record(whole, *o), whole.stage) for o in outcomes]
+    first = _progress(promote="every_map")
+    stages_split = [(_record(first, *o), first.stage) for o in outcomes[:6]]
+    second = _progress(promote="every_map")
     second.load_state_dict(first.state_dict())
-    stages_split += [(second.record(o), second.stage) for o in outcomes[5:]]
+    stages_split += [(_record(second, *o), second.stage) for o in outcomes[6:]]
     assert stages_split == stages_whole
+    assert stages_whole[-2] == (True, 2)
+    second.load_state_dict({"stage": 1, "recent": [True]})  # saved before `promote`
+    assert second.stage == 1 and not second.completed
     with pytest.raises(ValueError, match="stage 7"):
         second.load_state_dict({"stage": 7, "recent": []})
 
@@ -113,15 +148,17 @@ def test_env_draws_each_episode_from_the_current_stage(tmp_path: Path) -> None:
     env = CurriculumEnv(base, CurriculumConfig(stages))
     assert env.observation_space == CoverageEnv(base).observation_space
     obs, info = env.reset(seed=0)
-    assert info["curriculum_stage"] == 0
+    assert info["curriculum_stage"] == 0 and info["curriculum_map"] == NO_MAP
     assert env.env.config.scenario == "in-memory"
     assert env.env.config.episode.goal_coverage == 0.8
     assert env.observation_space.contains(obs)
     env.set_stage(1)
     info = env.step(np.zeros(2, dtype=np.float32))[4]
     assert info["curriculum_stage"] == 0  # the running episode keeps its world and its label
+    assert info["curriculum_goal_reached"] == (info["coverage"] >= 0.8)
     assert env.env.config.scenario == "in-memory"
-    assert env.reset(seed=1)[1]["curriculum_stage"] == 1
+    info = env.reset(seed=1)[1]
+    assert info["curriculum_stage"] == 1 and info["curriculum_map"] == 0
     assert env.env.config.map_path == str(tmp_path / "room.npy")
     assert env.env.config.episode.goal_coverage == 0.85
     with pytest.raises(ValueError, match="curriculum stage must be in"):

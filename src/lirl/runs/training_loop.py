@@ -129,17 +129,19 @@ class _Episodes:
         if run.state.curriculum is not None:
             envs.call("set_stage", run.state.curriculum.stage)
 
-    def add(
-        self, reward: np.ndarray, terminated: np.ndarray, done: np.ndarray, infos: dict[str, Any]
-    ) -> None:
+    def add(self, reward: np.ndarray, done: np.ndarray, infos: dict[str, Any]) -> None:
         self.returns += reward
         curriculum = self.run.state.curriculum
         for e in np.flatnonzero(done):
-            if curriculum is not None and curriculum.record(bool(terminated[e])):
-                self.envs.call("set_stage", curriculum.stage)
-                self.log.scalars({"stage": curriculum.stage}, self.run.state.step, "curriculum/")
             final = _final_info(infos, int(e))
             coverage, stage = final.get("coverage"), final.get("curriculum_stage")
+            if curriculum is not None and curriculum.record(
+                bool(final["curriculum_goal_reached"]),
+                int(final["curriculum_stage"]),
+                int(final["curriculum_map"]),
+            ):
+                self.envs.call("set_stage", curriculum.stage)
+                self.log.scalars({"stage": curriculum.stage}, self.run.state.step, "curriculum/")
             cov = None if coverage is None else float(coverage)
             state = self.run.state
             state.episodes += 1
@@ -275,7 +277,7 @@ def _collect(
     if hasattr(run.agent, "reset_noise") and done.any():
         run.agent.reset_noise(done)
     state.step += cfg.n_envs
-    episodes.add(reward, terminated, done, infos)
+    episodes.add(reward, done, infos)
     return next_obs
 
 
@@ -287,9 +289,9 @@ def _on_policy(run: Run, log: RunLog, csv_out: EpisodeCsv) -> None:
     episodes = _Episodes(run, log, csv_out, envs)
     clock = _Clock(cfg, state)
 
-    def counted(reward: np.ndarray, terminated: np.ndarray, done: np.ndarray, infos: Any) -> None:
+    def counted(reward: np.ndarray, _terminated: np.ndarray, done: np.ndarray, infos: Any) -> None:
         state.step += cfg.n_envs
-        episodes.add(reward, terminated, done, infos)
+        episodes.add(reward, done, infos)
 
     try:
         obs, _ = envs.reset(seed=cfg.seed + state.step)

@@ -6,7 +6,11 @@ random variants of a built-in scenario) and the goal coverage that ends an
 episode there. The agent moves to the next stage once it reaches the goal
 in ``promote_at`` of the last ``window`` episodes of the current one — the
 "level completed" rule of rl-cpp, made statistical so it also works for
-sources with infinitely many maps. The default curriculum ends on the
+sources with infinitely many maps. ``promote = "every_map"`` is rl-cpp's rule
+itself on stages of map files: each map reached its goal at least once since
+the stage began (stages of random worlds keep the statistical rule). Only
+episodes drawn from the current stage count: with many envs, episodes begun
+before a promotion still finish on the old stage. The default curriculum ends on the
 target scenario's random variants with the goal rising 0.90 → 0.95 → 0.97
 → 0.99, so the agent first learns to cover most of a map, then to finish it.
 
@@ -39,6 +43,8 @@ from lirl.world.scenarios import scenario_config
 RL_CPP_METERS_PER_PIXEL = 0.0375
 RL_CPP_ROBOT_RADIUS = 0.15
 """The rl-cpp maps are drawn for a 0.15 m robot at 0.0375 m/px; other robots see them scaled."""
+NO_MAP = -1
+"""``curriculum_map`` of an episode on a random world (rooms or scenario variants)."""
 
 
 @dataclass(frozen=True)
@@ -86,6 +92,9 @@ class Stage:
             )
 
 
+PROMOTION_RULES = ("rate", "every_map")
+
+
 @dataclass(frozen=True)
 class CurriculumConfig:
     """The stages in order and the promotion rule; saved with the run."""
@@ -93,6 +102,7 @@ class CurriculumConfig:
     stages: tuple[Stage, ...]
     window: int = 20
     promote_at: float = 0.8
+    promote: str = "rate"
 
     def __post_init__(self) -> None:
         if not self.stages:
@@ -101,13 +111,17 @@ class CurriculumConfig:
             raise ValueError(f"curriculum.window must be a positive integer, got {self.window!r}")
         if not 0 < self.promote_at <= 1:
             raise ValueError(f"curriculum.promote_at must be in (0, 1], got {self.promote_at!r}")
+        if self.promote not in PROMOTION_RULES:
+            raise ValueError(
+                f"curriculum.promote must be one of {list(PROMOTION_RULES)}, got {self.promote!r}"
+            )
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> CurriculumConfig:
-        unknown = set(data) - {"stages", "window", "promote_at"}
+        unknown = set(data) - {"stages", "window", "promote_at", "promote"}
         if unknown:
             raise ValueError(f"curriculum: unknown keys {sorted(unknown)}")
         stages = []
@@ -162,31 +176,47 @@ def default_curriculum(base: EnvConfig, maps_dir: str | Path | None = None) -> C
 
 @dataclass
 class CurriculumProgress:
-    """Which stage the agent is in and its recent successes there."""
+    """Which stage the agent is in, its recent successes there and the maps it has finished."""
 
     config: CurriculumConfig
     stage: int = 0
     recent: deque[bool] = field(default_factory=deque)
+    completed: set[int] = field(default_factory=set)
 
-    def record(self, reached_goal: bool) -> bool:
-        """Count one finished episode; True when this promotes the agent to the next stage."""
+    def record(self, reached_goal: bool, stage: int, map_index: int = NO_MAP) -> bool:
+        """Count one finished episode of ``stage`` (``map_index`` its map in that stage's
+        list); True when this promotes the agent to the next stage."""
+        if stage != self.stage:
+            return False  # begun before the last promotion: not evidence about this stage
         self.recent.append(bool(reached_goal))
         while len(self.recent) > self.config.window:
             self.recent.popleft()
-        last = len(self.config.stages) - 1
-        full = len(self.recent) == self.config.window
-        if self.stage < last and full and self.success_rate >= self.config.promote_at:
+        if reached_goal and map_index != NO_MAP:
+            self.completed.add(map_index)
+        if self.stage < len(self.config.stages) - 1 and self._stage_done():
             self.stage += 1
             self.recent.clear()
+            self.completed.clear()
             return True
         return False
+
+    def _stage_done(self) -> bool:
+        maps = self.config.stages[self.stage].maps
+        if self.config.promote == "every_map" and maps:
+            return len(self.completed) == len(maps)
+        full = len(self.recent) == self.config.window
+        return full and self.success_rate >= self.config.promote_at
 
     @property
     def success_rate(self) -> float:
         return sum(self.recent) / len(self.recent) if self.recent else 0.0
 
     def state_dict(self) -> dict[str, Any]:
-        return {"stage": self.stage, "recent": list(self.recent)}
+        return {
+            "stage": self.stage,
+            "recent": list(self.recent),
+            "completed": sorted(self.completed),
+        }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         stage = int(state["stage"])
@@ -197,6 +227,7 @@ class CurriculumProgress:
             )
         self.stage = stage
         self.recent = deque(bool(v) for v in state["recent"])
+        self.completed = {int(i) for i in state.get("completed", ())}  # absent before `promote`
 
 
 class CurriculumEnv(gym.Env[Observation, NDArray[np.float32]]):
@@ -221,6 +252,7 @@ class CurriculumEnv(gym.Env[Observation, NDArray[np.float32]]):
         self._env: CoverageEnv | None = None
         self.stage = 0
         self._episode_stage = 0
+        self._episode_map = NO_MAP
         self.set_stage(stage)
 
     def set_stage(self, stage: int) -> None:
@@ -249,19 +281,31 @@ class CurriculumEnv(gym.Env[Observation, NDArray[np.float32]]):
         self._env = self._draw(self.curriculum.stages[self.stage])
         self._episode_stage = self.stage  # a promotion mid-episode does not relabel it
         obs, info = self._env.reset(seed=int(self.np_random.integers(2**31)), options=options)
-        return obs, {**info, "curriculum_stage": self._episode_stage}
+        return obs, self._labelled(info)
 
     def step(
         self, action: NDArray[np.float32]
     ) -> tuple[Observation, SupportsFloat, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
-        return obs, reward, terminated, truncated, {**info, "curriculum_stage": self._episode_stage}
+        return obs, reward, terminated, truncated, self._labelled(info)
+
+    def _labelled(self, info: dict[str, Any]) -> dict[str, Any]:
+        """The episode's stage, its map there and whether it reached that stage's goal
+        (a terminal collision, with ``episode.end_on_collision``, does not)."""
+        goal = self.curriculum.stages[self._episode_stage].goal_coverage
+        return {
+            **info,
+            "curriculum_stage": self._episode_stage,
+            "curriculum_map": self._episode_map,
+            "curriculum_goal_reached": info["coverage"] >= goal,
+        }
 
     def render(self) -> NDArray[np.uint8] | None:
         return self.env.render()
 
     def _draw(self, stage: Stage) -> CoverageEnv:
         episode = dataclasses.replace(self.base.episode, goal_coverage=stage.goal_coverage)
+        self._episode_map = NO_MAP
         if stage.rooms is not None:
             truth = generate_room(
                 self.np_random, self.base.cell_size, self.base.robot.radius, stage.rooms
@@ -277,6 +321,8 @@ class CurriculumEnv(gym.Env[Observation, NDArray[np.float32]]):
             )
             return CoverageEnv(config, render_mode=self.render_mode, ground_truth=truth)
         index = int(self.np_random.integers(len(stage.maps))) if stage.maps else 0
+        if stage.maps:
+            self._episode_map = index
         key = (self.stage, index)
         if key not in self._fixed:
             self._fixed[key] = self._fixed_env(stage, index, episode)
