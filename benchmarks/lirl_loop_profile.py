@@ -12,7 +12,7 @@ waiting for a core is not working. ``--prefill`` and ``--world-model-warmup`` pu
 long run's replay in place first, as in ``lirl bench train`` (untimed).
 
     python benchmarks/lirl_loop_profile.py --agent lirl --scenario office \\
-        --seconds 45 --learning-starts 300 [--train-every K] [--rollout-every K] \\
+        --seconds 45 --set learning_starts=300 [--train-every K] [--rollout-every K] \\
         [--prefill 10000 --world-model-warmup 300]
 """
 
