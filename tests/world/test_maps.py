@@ -168,14 +168,17 @@ def test_a_map_above_the_cell_limit_is_refused_with_how_to_raise_it(
     path = tmp_path / f"big{suffix}"
     pixels = np.full((60, 50), 255, dtype=np.uint8)
     np.save(path, pixels) if suffix == ".npy" else Image.fromarray(pixels).save(path)
-    with pytest.raises(ValueError, match=r"3,000 cells.*--set max_map_cells=3000"):
+    with pytest.raises(ValueError, match=r"3,000 cells.*--set max_map_cells=3000") as refused:
         read_map_file(path, max_cells=2999)
+    assert "fewer pixels" in str(refused.value)  # a coarser cell_size would not help here
     assert read_map_file(path, max_cells=3000).shape == (60, 50)
 
 
 def test_the_cell_limit_counts_the_resampled_world(tmp_path: Path) -> None:
     np.save(tmp_path / "m.npy", np.zeros((20, 20), dtype=np.uint8))
-    with pytest.raises(ValueError, match="cell_size 0.01 m.*200×200 = 40,000 cells"):
+    with pytest.raises(
+        ValueError, match="cell_size 0.01 m.*200×200 = 40,000 cells.*coarser cell_size$"
+    ):
         load_map(tmp_path / "m.npy", 0.1, 0.01, max_cells=10_000)
 
 

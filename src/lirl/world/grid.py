@@ -82,16 +82,22 @@ def with_edge_wall(obstacles: NDArray[np.bool_]) -> NDArray[np.bool_]:
     return np.asarray(obstacles, dtype=np.bool_) | ring
 
 
-def check_map_size(what: str, shape: tuple[int, ...], max_cells: int) -> None:
-    """Refuse a map of more than ``max_cells`` cells before anything of its size is allocated."""
+COARSER_CELLS = "use a coarser cell_size"
+COARSER_FILE = "save the map at fewer pixels (a coarser cell_size does not shrink the file)"
+
+
+def check_map_size(
+    what: str, shape: tuple[int, ...], max_cells: int, otherwise: str = COARSER_CELLS
+) -> None:
+    """Refuse a map of more than ``max_cells`` cells before anything of its size is allocated;
+    ``otherwise`` is the remedy besides a higher limit."""
     cells = math.prod(shape)
     if cells > max_cells:
         size = "×".join(str(n) for n in shape)
         raise ValueError(
             f"{what} is {size} = {cells:,} cells, above the limit of {max_cells:,} "
             f"(max_map_cells); raise it with --set max_map_cells={cells} (or "
-            f"EnvConfig(max_map_cells=...)) if the machine has the memory, or use a coarser "
-            "cell_size"
+            f"EnvConfig(max_map_cells=...)) if the machine has the memory, or {otherwise}"
         )
 
 
@@ -123,7 +129,9 @@ def read_map_file(path: str | Path, max_cells: int = MAX_MAP_CELLS) -> NDArray[n
     except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as error:
         raise ValueError(f"map file {str(path)!r} is not a readable image: {error}") from error
     with image:
-        check_map_size(f"map file {str(path)!r}", (image.height, image.width), max_cells)
+        check_map_size(
+            f"map file {str(path)!r}", (image.height, image.width), max_cells, COARSER_FILE
+        )
         try:
             image.load()
         except (OSError, SyntaxError, ValueError) as error:
@@ -142,7 +150,7 @@ def _read_npy(path: Path, max_cells: int) -> NDArray[np.bool_]:
             f"map file {str(path)!r} must hold a 2D numeric array, "
             f"got shape {array.shape} and dtype {array.dtype}"
         )
-    check_map_size(f"map file {str(path)!r}", array.shape, max_cells)
+    check_map_size(f"map file {str(path)!r}", array.shape, max_cells, COARSER_FILE)
     if np.issubdtype(array.dtype, np.floating) and not np.isfinite(array).all():
         # NaN != 0 would read as an obstacle and hide a broken export behind "no free space".
         raise ValueError(
