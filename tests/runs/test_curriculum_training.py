@@ -93,12 +93,22 @@ def test_map_paths_of_a_curriculum_file_are_relative_to_the_file(tmp_path: Path)
 
 CURRICULA = sorted((Path(__file__).parents[2] / "benchmarks" / "curricula").glob("*.toml"))
 HELD_OUT = {"train_1_4", "train_2_7", "train_2_8", "train_3_6"}
+VALIDATION = {"train_1_3", "train_2_6", "train_3_5"}  # rl_cpp_maps_split.toml's split
+
+
+def test_the_curriculum_files_are_found() -> None:
+    assert {path.name for path in CURRICULA} >= {"rl_cpp_rooms.toml", "rl_cpp_levels.toml"}
 
 
 @pytest.mark.parametrize("path", CURRICULA, ids=lambda path: path.name)
-def test_every_curriculum_file_reads_and_trains_on_no_held_out_map(path: Path) -> None:
+def test_every_curriculum_file_reads_and_names_no_held_out_map(path: Path) -> None:
     loaded = read_curriculum(str(path), RunConfig(), Path.cwd())
     assert loaded is not None
-    names = {Path(m).stem for stage in loaded.stages for m in stage.maps}
+    maps = [Path(m) for stage in loaded.stages for m in stage.maps]
+    names = {m.stem for m in maps}
     assert not names & HELD_OUT
     assert not any(name.startswith("train_4_") for name in names)
+    if path.name in ("rl_cpp_maps_split.toml", "rl_cpp_levels.toml"):
+        assert not names & VALIDATION
+    if maps and maps[0].parent.is_dir():  # the shared maps, where this checkout has them
+        assert all(m.is_file() for m in maps)

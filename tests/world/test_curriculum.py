@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -96,7 +98,7 @@ def test_episodes_begun_on_an_earlier_stage_do_not_count_toward_the_current_one(
         _record(progress, True)
     assert progress.stage == 1
     # Other envs finish the episodes they began on stage 0, all at the goal.
-    assert not any(progress.record(True, 0) for _ in range(10))
+    assert not any(progress.record(True, 0, NO_MAP) for _ in range(10))
     assert progress.stage == 1 and not progress.recent
 
 
@@ -155,7 +157,6 @@ def test_env_draws_each_episode_from_the_current_stage(tmp_path: Path) -> None:
     env.set_stage(1)
     info = env.step(np.zeros(2, dtype=np.float32))[4]
     assert info["curriculum_stage"] == 0  # the running episode keeps its world and its label
-    assert info["curriculum_goal_reached"] == (info["coverage"] >= 0.8)
     assert env.env.config.scenario == "in-memory"
     info = env.reset(seed=1)[1]
     assert info["curriculum_stage"] == 1 and info["curriculum_map"] == 0
@@ -176,3 +177,28 @@ def test_a_scenario_stage_keeps_the_base_grid_and_sensor() -> None:
     env.reset(seed=0)
     drawn = env.env.config
     assert drawn.cell_size == 0.125 and drawn.lidar == base.lidar and drawn.map_seed is None
+
+
+def _drive_ahead(env: CurriculumEnv, seed: int) -> tuple[bool, dict[str, Any]]:
+    """Full speed ahead until the episode ends; whether it terminated, and its last info."""
+    env.reset(seed=seed)
+    for _ in range(2000):
+        _, _, terminated, truncated, info = env.step(np.array([1.0, 0.0], dtype=np.float32))
+        if terminated or truncated:
+            return terminated, info
+    raise AssertionError("the episode did not end")
+
+
+def test_a_collision_that_ends_the_episode_has_not_reached_the_goal(tmp_path: Path) -> None:
+    _room_file(tmp_path / "room.npy")
+    base = EnvConfig.from_map_file(tmp_path / "room.npy", 0.05)
+    ending = dataclasses.replace(
+        base, episode=dataclasses.replace(base.episode, end_on_collision=True)
+    )
+    files = {"maps": (str(tmp_path / "room.npy"),), "meters_per_pixel": 0.05}
+    far = CurriculumEnv(ending, CurriculumConfig((Stage("far", goal_coverage=0.99, **files),)))
+    terminated, info = _drive_ahead(far, seed=0)
+    assert terminated and info["collided"] and not info["curriculum_goal_reached"]
+    near = CurriculumEnv(base, CurriculumConfig((Stage("near", goal_coverage=0.02, **files),)))
+    terminated, info = _drive_ahead(near, seed=0)
+    assert terminated and info["curriculum_goal_reached"]

@@ -16,8 +16,8 @@ import numpy as np
 from lirl.learners.ppo import PPO, gae
 from lirl.learners.vector_env import scale_action, select_rows, stack_rows, true_next_obs
 
-# Called after every env step with (reward, terminated, done, infos).
-StepHook = Callable[[np.ndarray, np.ndarray, np.ndarray, dict[str, Any]], None]
+# Called after every env step with (reward, done, infos).
+StepHook = Callable[[np.ndarray, np.ndarray, dict[str, Any]], None]
 
 
 def collect_rollout(
@@ -47,7 +47,7 @@ def collect_rollout(
             next_value[done] = agent.predict_value(select_rows(final, done))
         cols["next_value"].append(next_value)
         obs = next_obs
-        on_step(reward, terminated, done, infos)
+        on_step(reward, done, infos)
     arr = {k: np.stack(v) for k, v in cols.items()}
     bootstrap = np.concatenate([arr["value"][1:], agent.predict_value(obs)[None]])
     next_values = bootstrap * (1.0 - arr["done"]) + arr["next_value"]

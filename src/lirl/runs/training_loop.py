@@ -135,10 +135,12 @@ class _Episodes:
         for e in np.flatnonzero(done):
             final = _final_info(infos, int(e))
             coverage, stage = final.get("coverage"), final.get("curriculum_stage")
-            if curriculum is not None and curriculum.record(
-                bool(final["curriculum_goal_reached"]),
-                int(final["curriculum_stage"]),
-                int(final["curriculum_map"]),
+            if (
+                curriculum is not None
+                and stage is not None
+                and curriculum.record(
+                    bool(final["curriculum_goal_reached"]), int(stage), int(final["curriculum_map"])
+                )
             ):
                 self.envs.call("set_stage", curriculum.stage)
                 self.log.scalars({"stage": curriculum.stage}, self.run.state.step, "curriculum/")
@@ -289,7 +291,7 @@ def _on_policy(run: Run, log: RunLog, csv_out: EpisodeCsv) -> None:
     episodes = _Episodes(run, log, csv_out, envs)
     clock = _Clock(cfg, state)
 
-    def counted(reward: np.ndarray, _terminated: np.ndarray, done: np.ndarray, infos: Any) -> None:
+    def counted(reward: np.ndarray, done: np.ndarray, infos: Any) -> None:
         state.step += cfg.n_envs
         episodes.add(reward, done, infos)
 

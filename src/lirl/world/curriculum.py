@@ -28,7 +28,7 @@ import dataclasses
 from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, SupportsFloat
+from typing import Any, Literal, SupportsFloat, get_args
 
 import gymnasium as gym
 import numpy as np
@@ -92,7 +92,8 @@ class Stage:
             )
 
 
-PROMOTION_RULES = ("rate", "every_map")
+Promotion = Literal["rate", "every_map"]
+PROMOTION_RULES: tuple[Promotion, ...] = get_args(Promotion)
 
 
 @dataclass(frozen=True)
@@ -102,7 +103,7 @@ class CurriculumConfig:
     stages: tuple[Stage, ...]
     window: int = 20
     promote_at: float = 0.8
-    promote: str = "rate"
+    promote: Promotion = "rate"
 
     def __post_init__(self) -> None:
         if not self.stages:
@@ -183,9 +184,10 @@ class CurriculumProgress:
     recent: deque[bool] = field(default_factory=deque)
     completed: set[int] = field(default_factory=set)
 
-    def record(self, reached_goal: bool, stage: int, map_index: int = NO_MAP) -> bool:
+    def record(self, reached_goal: bool, stage: int, map_index: int) -> bool:
         """Count one finished episode of ``stage`` (``map_index`` its map in that stage's
-        list); True when this promotes the agent to the next stage."""
+        list, ``NO_MAP`` on a random world); True when this promotes the agent to the next
+        stage."""
         if stage != self.stage:
             return False  # begun before the last promotion: not evidence about this stage
         self.recent.append(bool(reached_goal))
@@ -203,7 +205,7 @@ class CurriculumProgress:
     def _stage_done(self) -> bool:
         maps = self.config.stages[self.stage].maps
         if self.config.promote == "every_map" and maps:
-            return len(self.completed) == len(maps)
+            return self.completed >= set(range(len(maps)))
         full = len(self.recent) == self.config.window
         return full and self.success_rate >= self.config.promote_at
 

@@ -83,7 +83,10 @@ def with_edge_wall(obstacles: NDArray[np.bool_]) -> NDArray[np.bool_]:
 
 
 COARSER_CELLS = "use a coarser cell_size"
-COARSER_FILE = "save the map at fewer pixels (a coarser cell_size does not shrink the file)"
+COARSER_FILE = (
+    "save the map at fewer pixels with a meters_per_pixel as much larger (a coarser cell_size "
+    "does not shrink the file)"
+)
 
 
 def check_map_size(
@@ -96,8 +99,9 @@ def check_map_size(
         size = "×".join(str(n) for n in shape)
         raise ValueError(
             f"{what} is {size} = {cells:,} cells, above the limit of {max_cells:,} "
-            f"(max_map_cells); raise it with --set max_map_cells={cells} (or "
-            f"EnvConfig(max_map_cells=...)) if the machine has the memory, or {otherwise}"
+            f"(max_map_cells); raise it with --set max_map_cells={cells} (lirl train and run "
+            f"files: world.max_map_cells; Python: EnvConfig(max_map_cells=...)) if the machine "
+            f"has the memory, or {otherwise}"
         )
 
 
