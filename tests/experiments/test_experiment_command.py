@@ -94,6 +94,32 @@ def test_smoke_suite_is_killed_resumed_and_reported(tmp_path: Path) -> None:
     assert code.startswith("lirl ") and f"trials by code {code} ({len(expected)})" in text
 
 
+@pytest.mark.slow
+def test_a_run_joins_a_running_cluster_keeps_tunes_state_where_told_and_leaves_it_up(
+    tmp_path: Path,
+) -> None:
+    import ray
+
+    context = ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+    try:
+        out, shared = tmp_path / "out", tmp_path / "shared"
+        argv = [*LIRL, "experiment", "run", "fig5", "--scale", "smoke", "--seeds", "1",
+                "--address", context.address_info["gcs_address"], "--out", str(out),
+                "--storage", str(shared), "--quiet"]  # fmt: skip
+        done = subprocess.run(argv, capture_output=True, text=True, timeout=600)
+        assert done.returncode == 0, done.stderr[-2000:]
+        expected = [t.id for t in trials(load_experiment("fig5"), "smoke", seeds=1)]
+        assert sorted(_results(out)) == sorted(expected)
+        assert any(shared.iterdir()) and not (out / "ray").exists()
+        # The command was a driver of this cluster (Ray's own job table: no public API
+        # reads it without the dashboard), and it left the cluster running.
+        drivers = [job["Entrypoint"] for job in ray._private.state.jobs()]
+        assert any("experiment run fig5" in entrypoint for entrypoint in drivers)
+        assert all(node["Alive"] for node in ray.nodes())
+    finally:
+        ray.shutdown()
+
+
 def test_every_trial_is_a_run_config_lirl_train_reads_back(tmp_path: Path) -> None:
     from lirl.runs.config_file import read_run_config, write_run_config
 
