@@ -70,7 +70,7 @@ def test_smoke_suite_is_killed_resumed_and_reported(tmp_path: Path) -> None:
     assert all(after[k] == v for k, v in before.items())  # finished trials were not redone
     assert main(["experiment", "report", str(out), "--html"]) == 0
     text = (out / "report.md").read_text()
-    for heading in ("## Table 2", "## Fig. 4", "## Fig. 5", "## Table 3"):
+    for heading in ("## Table 2", "## Fig. 4", "## Fig. 5", "## Table 3", "## How the evaluation"):
         assert heading in text
     agents = (
         "lirl",

@@ -5,8 +5,9 @@
 ``report.html``. Every number is computed here from the trials' evaluation files; each
 claim of the paper gets a verdict the numbers decide (holds, does not hold, inconclusive
 at this scale) with the reason. Nothing is written by hand. One module per part of the
-paper (``table2``, ``fig4``, ``fig5``, ``table3``), on the pooled statistics
-(``pooled``), the verdicts (``claims``) and the document (``document``).
+paper (``table2``, ``fig4``, ``fig5``, ``table3``) and one for how the evaluation episodes
+moved (``motion``), on the pooled statistics (``pooled``), the verdicts (``claims``) and the
+document (``document``).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from __future__ import annotations
 from collections import Counter
 from pathlib import Path
 
-from lirl.experiments.report import fig4, fig5, table2, table3
+from lirl.experiments.report import fig4, fig5, motion, table2, table3
 from lirl.experiments.report.document import Report, write_html
 from lirl.experiments.report.pooled import Trials
 from lirl.experiments.spec import load_experiments, load_scale
@@ -46,6 +47,7 @@ def write_report(out: Path, html: bool = False) -> list[Path]:
         section = SECTIONS.get(part.name)
         if section is not None:
             section(report, part)
+    motion.write_section(report, experiment)
     _wall_clock(report)
     _footer(report)
     written = [out / "report.md"]
