@@ -146,29 +146,34 @@ def test_a_planner_beating_the_claims_agent_names_the_agents_action_mode(
     assert "p on Map2 (coverage %, against a's sampled actions)." in report.markdown()
 
 
-def _fig5_trial(out: Path, agent: str, minutes: list[float], kept: float) -> None:
-    """A trial whose episodes ran ``minutes`` long with the changes, one at 15 simulated minutes;
-    covering ``kept`` of what they cover without them."""
+def _fig5_trial(
+    out: Path, agent: str, minutes: list[float], kept: float, sampled: list[float] | None = None
+) -> None:
+    """A trial whose episodes ran ``minutes`` long with the changes (``sampled``: its sampled
+    episodes', if other), one at 15 simulated minutes; covering ``kept`` of what they cover
+    without them."""
     folder = out / "trials" / agent
     folder.mkdir(parents=True)
     change = {"time": 900.0, "kind": "add", "shape": "disc", "geometry": [1.0, 1.0, 0.5]}
     result = {"id": agent, "variant": agent, "world": "outdoor", "protocol": {"changes": [change]}}
     (folder / "result.json").write_text(json.dumps(result))
-    for mode in ("mean", "sampled"):
+    for mode, lengths in (("mean", minutes), ("sampled", sampled or minutes)):
         for suffix, share in (("", 1.0), ("_changed", kept)):
             episodes = [
                 {"coverage": 50.0 * share + i, "sim_time_min": m, "curve": [[0, 0], [m, 0.5]]}
-                for i, m in enumerate(minutes)
+                for i, m in enumerate(lengths)
             ]
             (folder / f"eval_{mode}{suffix}.json").write_text(json.dumps({"episodes": episodes}))
 
 
-def _fig5_text(out: Path, lirl_minutes: list[float], sac_minutes: list[float]) -> str:
+def _fig5_text(
+    out: Path, lirl_minutes: list[float], sac_minutes: list[float], **lirl: list[float]
+) -> str:
     """Fig. 5's section for LIRL keeping all its coverage and SAC keeping 80 % of it."""
     from lirl.experiments.report import fig5
     from lirl.experiments.spec import load_experiment
 
-    _fig5_trial(out, "lirl", lirl_minutes, kept=1.0)
+    _fig5_trial(out, "lirl", lirl_minutes, kept=1.0, **lirl)
     _fig5_trial(out, "sac", sac_minutes, kept=0.8)
     record_run(out, "fig5", "small", None, ["lirl", "sac"])
     report = Report(Trials(out), out / "figures")
@@ -181,16 +186,22 @@ def test_fig5_counts_only_the_episodes_that_met_a_change(tmp_path: Path) -> None
     assert "| lirl | mean action | 51.0 ± 2.5 | 51.0 ± 2.5 | 0 of 3 | n/a | 97.2 |" in text
     assert "| sac | mean action |" in text and "| 3 of 3 |" in text
     assert (
-        "Inconclusive at this scale: every episode of lirl ended before the first change "
-        "(15.0 min), so no change met it." in text
+        "Inconclusive at this scale: mean action: no episode of lirl met a change (each ended "
+        "before the first, at 15.0 min); sampled actions: no episode of lirl" in text
     )
 
 
-def test_fig5_compares_what_two_agents_kept_once_both_met_a_change(tmp_path: Path) -> None:
-    text = _fig5_text(tmp_path, [30.0, 40.0, 60.0], [40.0, 60.0, 60.0])
+def test_fig5_compares_what_two_agents_kept_in_each_action_mode(tmp_path: Path) -> None:
+    text = _fig5_text(tmp_path / "both", [30.0, 40.0, 60.0], [40.0, 60.0, 60.0])
     assert "**Claim: LIRL keeps more of its performance" in text
-    assert "Holds at this scale: lirl keeps 100.0 ± 0.0 %" in text
-    assert "(episodes that met a change: 3, 3)." in text
+    assert "Holds at this scale: mean action: lirl keeps 100.0 ± 0.0 %, sac 80." in text
+    assert "(episodes that met a change: 3, 3; intervals apart); sampled actions:" in text
+    # Met with sampled actions only: that mode is compared, the claim is not settled.
+    text = _fig5_text(
+        tmp_path / "sampled", [5.0, 8.0, 12.0], [40.0, 60.0, 60.0], sampled=[30.0, 40.0, 60.0]
+    )
+    assert "Inconclusive at this scale: mean action: no episode of lirl met a change" in text
+    assert "sampled actions: lirl keeps 100.0 ± 0.0 %" in text
 
 
 def test_a_single_value_is_shown_without_an_interval() -> None:

@@ -7,7 +7,7 @@ from __future__ import annotations
 from typing import Any
 
 from lirl.experiments.report.document import Report
-from lirl.experiments.report.pooled import METRICS, MODES, change, compare, stat
+from lirl.experiments.report.pooled import METRICS, MODES, Stat, change, compare, stat
 
 
 def verdict(report: Report, claim: dict[str, Any], outcome: str, reason: str) -> None:
@@ -33,6 +33,11 @@ SETTLED = {
 }
 
 
+def settled(outcome: str, a: Stat, b: Stat) -> str:
+    """Why a comparison came out as it did, in words."""
+    return SETTLED[outcome] if min(a.n, b.n) >= 2 else "too few values to compare"
+
+
 def claim_evaluated(report: Report, claim: dict[str, Any], world: str) -> None:
     """``agent`` beats ``against`` on an evaluated metric with the mean action and with
     sampled actions, both trained for the scale's env steps: a claim at equal steps."""
@@ -49,8 +54,9 @@ def claim_evaluated(report: Report, claim: dict[str, Any], world: str) -> None:
         b = stat(report.trials.pooled(claim["against"], world, key), metric)
         outcome = compare(a, b, better)
         outcomes.append(outcome)
-        settled = SETTLED[outcome] if min(a.n, b.n) >= 2 else "too few values to compare"
-        found.append(f"{MODES[key]} {a.text()} against {b.text()} ({change(a, b)}, {settled})")
+        found.append(
+            f"{MODES[key]} {a.text()} against {b.text()} ({change(a, b)}, {settled(outcome, a, b)})"
+        )
     verdict(
         report,
         claim,

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from lirl.experiments.report.claims import verdict
+from lirl.experiments.report.claims import combine, settled, verdict
 from lirl.experiments.report.document import Report
 from lirl.experiments.report.pooled import MODES, Stat, compare, stat
 from lirl.experiments.spec import WORLD_NAMES, Experiment
@@ -37,8 +37,7 @@ def write_section(report: Report, part: Experiment) -> None:
         "| agent | actions | coverage without | coverage with | met | kept | paper |",
         "|---|---|---|---|---|---|---|",
     )
-    kept: dict[str, Stat] = {}
-    met_any: dict[str, bool] = {}  # whether any episode of the agent's met a change
+    kept: dict[tuple[str, str], Stat] = {}  # (agent, action mode): over the episodes met
     for agent in [*part.variants, *part.planners]:
         for key in ("mean", "sampled") if agent in part.variants else ("planner",):
             plain = trials.pooled(agent, world, key)
@@ -62,13 +61,14 @@ def write_section(report: Report, part: Experiment) -> None:
                 f"{stat(changed, 'coverage').text()} | {len(met)} of {len(changed)} | "
                 f"{share.text() if met else 'n/a'} | {paper} |"
             )
+            if met:
+                kept[agent, key] = share
             if key == "sampled":
                 continue
-            kept[agent], met_any[agent] = share, bool(met)
             (line,) = axis.plot(*_mean_curve(changed), label=agent)
             axis.plot(*_mean_curve(plain), color=line.get_color(), ls="--", lw=0.8)
     report.add("")
-    if not kept:
+    if not axis.lines:
         plt.close(fig)
         report.add("No finished trial with the changes yet: no curve to draw.", "")
     else:
@@ -79,28 +79,42 @@ def write_section(report: Report, part: Experiment) -> None:
         axis.legend(fontsize=8)
         report.figure(fig, "fig5_changes", "coverage before and after the changes")
     for claim in part.claims:
-        a, b = kept.get(claim["agent"]), kept.get(claim["against"])
-        if a is None or b is None:
-            absent = [x for x in (claim["agent"], claim["against"]) if x not in kept]
-            reason = f"no finished trial of {' or '.join(absent)} with the changes yet."
-            verdict(report, claim, "inconclusive", reason)
-            continue
-        unmet = [x for x in (claim["agent"], claim["against"]) if not met_any[x]]
+        _claim_kept(report, claim, world, kept, first)
+
+
+def _claim_kept(
+    report: Report,
+    claim: dict[str, Any],
+    world: str,
+    kept: dict[tuple[str, str], Stat],
+    first: float,
+) -> None:
+    """``agent`` keeps more than ``against`` with the mean action and with sampled actions,
+    each over the episodes that met a change: a claim holds only where it holds in both."""
+    agents = (claim["agent"], claim["against"])
+    absent = [x for x in agents if not report.trials.pooled(x, world, "mean_changed")]
+    if absent:
+        reason = f"no finished trial of {' or '.join(absent)} with the changes yet."
+        verdict(report, claim, "inconclusive", reason)
+        return
+    outcomes, found = [], []
+    for key in ("mean", "sampled"):
+        unmet = [x for x in agents if (x, key) not in kept]
         if unmet:
-            reason = (
-                f"every episode of {' and of '.join(unmet)} ended before the first change "
-                f"({first:.1f} min), so no change met it."
+            outcomes.append("inconclusive")
+            found.append(
+                f"{MODES[key]}: no episode of {' or of '.join(unmet)} met a change (each ended "
+                f"before the first, at {first:.1f} min)"
             )
-            verdict(report, claim, "inconclusive", reason)
             continue
+        a, b = kept[agents[0], key], kept[agents[1], key]
         outcome = compare(a, b, "higher")
-        verdict(
-            report,
-            claim,
-            outcome,
-            f"{claim['agent']} keeps {a.text()} %, {claim['against']} {b.text()} % "
-            f"(episodes that met a change: {a.n}, {b.n}).",
+        outcomes.append(outcome)
+        found.append(
+            f"{MODES[key]}: {agents[0]} keeps {a.text()} %, {agents[1]} {b.text()} % "
+            f"(episodes that met a change: {a.n}, {b.n}; {settled(outcome, a, b)})"
         )
+    verdict(report, claim, combine(outcomes), "; ".join(found) + ".")
 
 
 def _changes(result: dict[str, Any]) -> list[Any]:
