@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from pathlib import Path
 
@@ -15,6 +16,7 @@ from lirl.learners.config import EncoderConfig, SACConfig
 from lirl.learners.lirl.agent import LIRL
 from lirl.learners.lirl.config import LIMConfig, LirlConfig
 from lirl.learners.lirl.lim_world_model import WorldModel
+from lirl.learners.lirl.state_encoder import state_blocks
 from lirl.learners.observation_encoder import MapLidarEncoder, scale_maps
 from lirl.learners.replay import ReplayBuffer, UniformSampler
 from lirl.learners.sac import SAC
@@ -292,6 +294,23 @@ def test_the_state_holds_the_posterior_mean_and_the_world_models_uncertainty() -
         state = agent.sac.encoder(obs)
     assert torch.allclose(state[:, -4:-1], model.posterior(obs).mean)
     assert torch.allclose(state[:, -1], model.uncertainty(obs))
+
+
+def test_a_standardised_latent_has_unit_norm_and_the_blocks_name_the_state() -> None:
+    model = WorldModel(MAP_SPACE, 2, replace(small_lim(), latent_norm=True))
+    agent = LIRL(MAP_SPACE, 2, LirlConfig(), SMALL, world_model=model, capacity=100)
+    obs = {k: torch.as_tensor(v) for k, v in obs_at(7, 3).items()}
+    with torch.no_grad():
+        state = agent.sac.encoder(obs)
+        mean = model.posterior(obs).mean
+    blocks = state_blocks(agent.sac.encoder)
+    assert [name for name, _ in blocks] == ["φ", "P m", "z", "u"]
+    assert sum(width for _, width in blocks) == state.shape[1]
+    z = state[:, -1 - mean.shape[1] : -1]
+    assert torch.allclose(z.norm(dim=1), torch.ones(3), atol=1e-3)
+    standardised = (mean - mean.mean(1, keepdim=True)) / mean.std(1, unbiased=False, keepdim=True)
+    assert torch.allclose(z * math.sqrt(mean.shape[1]), standardised, atol=1e-3)
+    assert state_blocks(SAC(MAP_SPACE, 2, SMALL).encoder) == [("φ", 256)]
 
 
 def test_maps_scaled_once_give_the_features_the_bytes_give() -> None:

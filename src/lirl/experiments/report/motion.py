@@ -15,6 +15,7 @@ from lirl.experiments.report.document import Report, ends_text
 from lirl.experiments.report.pooled import MODES
 from lirl.experiments.spec import WORLD_NAMES, Experiment
 
+RECORDED = ("path_length_m", "sim_time_min", "total_turning_rad", "overlap_pct")
 COLUMNS = (
     ("path, m", lambda e: e["path_length_m"], 0),
     ("minutes", lambda e: e["sim_time_min"], 1),
@@ -31,18 +32,27 @@ def write_section(report: Report, experiment: Experiment) -> None:
         "a long path, fast turning and a high overlap.",
         "",
     )
-    report.add(
-        "| map | agent | actions | n | " + " | ".join(c[0] for c in COLUMNS) + " | ended |",
-        "|" + "---|" * (5 + len(COLUMNS)),
-    )
+    rows = []
     for world in experiment.worlds:
         for agent in [*experiment.variants, *experiment.planners]:
             trained = agent in experiment.variants
             for key in ("mean", "sampled") if trained else ("planner",):
-                episodes = report.trials.pooled(agent, world, key)
+                episodes = [
+                    e
+                    for e in report.trials.pooled(agent, world, key)
+                    if all(k in e for k in RECORDED)  # older evaluation files lack them
+                ]
                 if episodes:
-                    report.add(_row(WORLD_NAMES[world], agent, key, episodes))
-    report.add("")
+                    rows.append(_row(WORLD_NAMES[world], agent, key, episodes))
+    if not rows:
+        report.add("No evaluation episode records its motion yet.", "")
+        return
+    report.add(
+        "| map | agent | actions | n | " + " | ".join(c[0] for c in COLUMNS) + " | ended |",
+        "|" + "---|" * (5 + len(COLUMNS)),
+        *rows,
+        "",
+    )
 
 
 def _row(world: str, agent: str, key: str, episodes: list[dict[str, Any]]) -> str:

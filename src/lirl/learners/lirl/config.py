@@ -153,6 +153,10 @@ class LIMConfig:
     # without the residual; for the plain LIM the warp from the actions); until then
     # every row of a batch is real. Needs the run's coverage world, for the warp.
     gate: bool = False
+    # z_t in the state standardised across its dimensions to unit norm (ours): the raw
+    # posterior mean grows about 30× as the world model trains and outweighs φ(o_t) in the
+    # critic's first layer (docs/paper-notes.md, LIM 16). Imagination reads the same state.
+    latent_norm: bool = False
 
     def __post_init__(self) -> None:
         for name in (
@@ -200,6 +204,10 @@ class LIMConfig:
             f"lim.contacts must be true or false, got {self.contacts!r}",
         )
         _require(isinstance(self.gate, bool), f"lim.gate must be true or false, got {self.gate!r}")
+        _require(
+            isinstance(self.latent_norm, bool),
+            f"lim.latent_norm must be true or false, got {self.latent_norm!r}",
+        )
         _require(
             not self.contacts or self.prior == "kinematic",
             "lim.contacts stops the kinematic warp at known obstacles: set lim.prior='kinematic'",

@@ -6,9 +6,10 @@ SAC update runs unchanged on the augmented state. Each part is optional:
 * φ(o_t) — the observation encoder (:mod:`lirl.learners.observation_encoder`), always;
 * m_t — MAER's memory read (:class:`~lirl.learners.lirl.maer_memory.AttentionMemory`; P m_t at
   ``lirl.memory_read_dim``), when MAER is on;
-* z_t, u_t — LIM's latent (the posterior mean, no gradient: the ELBO trains it)
-  and its uncertainty estimate (§3.1: "uncertainty estimates from the world
-  model are also included in S"), when a world model is given.
+* z_t, u_t — LIM's latent (the posterior mean, no gradient: the ELBO trains it;
+  standardised to unit norm with ``lim.latent_norm``) and its uncertainty estimate
+  (§3.1: "uncertainty estimates from the world model are also included in S"), when a
+  world model is given.
 
 With neither, :func:`compose_encoder` returns φ itself: a LIRL agent with every
 part off has exactly SAC's networks.
@@ -16,9 +17,11 @@ part off has exactly SAC's networks.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any, Generic, TypeVar, cast
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from lirl.learners.lirl.maer_memory import AttentionMemory
@@ -78,8 +81,30 @@ class AugmentedEncoder(nn.Module):
                 # One encoder pass for both: u_t is WorldModel.uncertainty, the posterior's
                 # mean variance, taken from the same q_φ(z | o_t) as z_t.
                 posterior = model.posterior(obs)
-                parts += [posterior.mean, posterior.variance.mean(-1, keepdim=True)]
+                parts += [_latent(posterior.mean, model), posterior.variance.mean(-1, keepdim=True)]
         return torch.cat(parts, dim=1) if len(parts) > 1 else features
+
+
+def _latent(mean: torch.Tensor, model: WorldModel) -> torch.Tensor:
+    """z_t as the state holds it: the posterior mean, or (``lim.latent_norm``) that mean
+    standardised across its dimensions and scaled to unit norm."""
+    if not model.config.latent_norm:
+        return mean
+    return F.layer_norm(mean, mean.shape[-1:]) / math.sqrt(mean.shape[-1])
+
+
+def state_blocks(encoder: nn.Module) -> list[tuple[str, int]]:
+    """The parts of ``encoder``'s output in order, each with its width: what a probe of the
+    critic's input (benchmarks/state_input_scale.py) splits the state into."""
+    if not isinstance(encoder, AugmentedEncoder):
+        return [("φ", int(cast(int, encoder.feature_dim)))]
+    blocks = [("φ", int(cast(int, encoder.base.feature_dim)))]
+    if encoder.memory is not None:
+        blocks.append(("P m", encoder.memory.read_dim))
+    model = encoder.world_model.value
+    if model is not None:
+        blocks += [("z", int(model.config.latent_dim)), ("u", 1)]
+    return blocks
 
 
 def compose_encoder(
