@@ -86,7 +86,7 @@ def test_smoke_suite_is_killed_resumed_and_reported(tmp_path: Path) -> None:
     )
     for agent in agents:
         assert f"| {agent} |" in text
-    assert text.count("**Claim:") == 18  # Table 2's 3, Fig. 4's 9, Fig. 5's 1, Table 3's 5
+    assert text.count("**Claim:") == 19  # Table 2's 3, Fig. 4's 10, Fig. 5's 1, Table 3's 5
     assert "data:image/png;base64," in (out / "report.html").read_text()
     manifest = json.loads((out / "experiment.json").read_text())
     assert len(manifest["runs"]) == 2
