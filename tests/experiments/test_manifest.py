@@ -103,7 +103,7 @@ def test_status_names_each_trials_state_from_the_folder_alone(tmp_path: Path) ->
     assert "1 finished, 3 under way, 1 not started" in status_text(tmp_path)
 
 
-def test_status_estimates_the_time_left_from_the_finished_trials_of_each_row(
+def test_status_estimates_the_time_left_from_the_finished_trials_likest_each(
     tmp_path: Path,
 ) -> None:
     from lirl.experiments.status import status_text
@@ -112,11 +112,13 @@ def test_status_estimates_the_time_left_from_the_finished_trials_of_each_row(
 
     ids = ["sac-office-s0", "sac-office-s1", "sac-outdoor-s0", "ppo-office-s0", "ppo-office-s1"]
     ids += ["spiral-stc-office", "spiral-stc-warehouse"]
-    record_run(tmp_path, "table2", "small", None, ids)
+    ids += ["lirl-warehouse-s0", "no-maer-warehouse-s0"]
+    record_run(tmp_path, "all", "small", None, ids)
     for trial_id, trained, evaluated in (
         ("sac-office-s0", 2400.0, 600.0),
         ("ppo-office-s0", 100.0, None),  # finished before evaluations were timed
         ("spiral-stc-office", 0.0, None),  # a planner, untimed: no basis
+        ("lirl-warehouse-s0", 3600.0, 0.0),
     ):
         _finished(tmp_path, trial_id, trial_id.rsplit("-", 2)[0])
         path = tmp_path / "trials" / trial_id / "result.json"
@@ -129,11 +131,12 @@ def test_status_estimates_the_time_left_from_the_finished_trials_of_each_row(
     (halfway / "run.toml").write_text(write_run_config(RunConfig(total_steps=1000)))
     # sac-office-s1: half its row's training and all its evaluation, 1,200 + 600 s;
     # sac-outdoor-s0: its variant's on the office, 3,000 s; ppo-office-s1: its row's training
-    # only, 100 s; spiral-stc-warehouse: nothing to go by. 4,900 s.
+    # only, 100 s; no-maer-warehouse-s0: its agent's (lirl) on the warehouse, 3,600 s;
+    # spiral-stc-warehouse: nothing to go by. 8,500 s.
     assert status_text(tmp_path).splitlines()[-1] == (
-        "left: about 1.4 core-hours for 3 of the 4 unfinished trials, by the finished trials "
-        "of their rows or variants (evaluation left out where none of those timed it); 1 have "
-        "no finished trial of their variant to go by"
+        "left: about 2.4 core-hours for 4 of the 5 unfinished trials, by the finished trials "
+        "of their rows, variants or agents (evaluation left out where none of those timed "
+        "it); 1 have no finished trial of their agent to go by"
     )
 
 

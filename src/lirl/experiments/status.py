@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from lirl.experiments.manifest import read_manifest
-from lirl.experiments.spec import WORLD_NAMES
+from lirl.experiments.spec import WORLD_NAMES, load_experiments
 from lirl.experiments.trial import finished, trained_to
 from lirl.runs.config_file import read_run_config
 
@@ -77,27 +77,40 @@ def status_text(out: Path) -> str:
     lines += [f"  {t.id:<{width}}  {t.text()}" for t in under_way]
     left = [t for t in trials if t.state != "finished"]
     if left:
-        lines.append(_time_left(trials, left))
+        variants = load_experiments(manifest.experiments).variants
+        agents = {name: str(spec["agent"]) for name, spec in variants.items()}
+        lines.append(_time_left(trials, left, agents))
     return "\n".join(lines)
 
 
-def _time_left(trials: list[TrialStatus], left: list[TrialStatus]) -> str:
+def _bases(trial_id: str, agents: dict[str, str]) -> list[str]:
+    """What a trial's cost can be read from, the likest first: its row (the variant on its
+    world), its variant, its agent on its world (lirl's for no-maer), its agent."""
+    row = ROW.sub("", trial_id)
+    variant = WORLD.sub("", row)
+    found = WORLD.search(row)
+    keys = [row, variant]
+    if variant in agents:
+        agent = agents[variant]
+        keys += [f"{agent} on {found.group(1) if found else ''}", agent]
+    return list(dict.fromkeys(keys))  # sac's variant is its agent: counted once
+
+
+def _time_left(trials: list[TrialStatus], left: list[TrialStatus], agents: dict[str, str]) -> str:
     """What the unfinished trials should take on one core: the mean training seconds of the
-    finished trials of their rows (the same variant on the same world: a seed costs what its
-    row's seeds cost) or, lacking those, of their variant on another world, times the share
-    of training still to do, plus those trials' mean evaluation seconds where any timed it.
-    A finished trial that timed neither (a planner's, before evaluations were timed) is no
-    basis; where none timed its evaluation, the estimate leaves evaluation out and says so."""
+    finished trials likest each (:func:`_bases`: a seed costs what its row's seeds cost),
+    times the share of training still to do, plus those trials' mean evaluation seconds
+    where any timed it. A finished trial that timed neither (a planner's, before
+    evaluations were timed) is no basis; where none timed its evaluation, the estimate
+    leaves evaluation out and says so."""
     basis: dict[str, list[TrialStatus]] = {}
     for t in trials:
         if t.state == "finished" and (t.train_seconds > 0 or t.eval_seconds is not None):
-            row = ROW.sub("", t.id)
-            for key in {row, WORLD.sub("", row)}:
+            for key in _bases(t.id, agents):
                 basis.setdefault(key, []).append(t)
     seconds, guessed, untimed = 0.0, 0, False
     for t in left:
-        row = ROW.sub("", t.id)
-        like = basis.get(row) or basis.get(WORLD.sub("", row))
+        like = next((basis[k] for k in _bases(t.id, agents) if k in basis), None)
         if not like:
             continue
         to_train = 1.0 - min(t.step / t.total, 1.0) if t.total else 1.0
@@ -107,9 +120,9 @@ def _time_left(trials: list[TrialStatus], left: list[TrialStatus]) -> str:
         untimed |= not timed
         guessed += 1
     text = f"left: about {seconds / 3600:.1f} core-hours for {guessed} of the {len(left)} "
-    text += "unfinished trials, by the finished trials of their rows or variants"
+    text += "unfinished trials, by the finished trials of their rows, variants or agents"
     if untimed:
         text += " (evaluation left out where none of those timed it)"
     if guessed < len(left):
-        text += f"; {len(left) - guessed} have no finished trial of their variant to go by"
+        text += f"; {len(left) - guessed} have no finished trial of their agent to go by"
     return text
