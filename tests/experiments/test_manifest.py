@@ -123,6 +123,7 @@ def test_status_estimates_the_time_left_from_the_finished_trials_likest_each(
         _finished(tmp_path, trial_id, trial_id.rsplit("-", 2)[0])
         path = tmp_path / "trials" / trial_id / "result.json"
         result = json.loads(path.read_text()) | {"training": {"train_seconds": trained}}
+        result |= {"agent": trial_id.rsplit("-", 2)[0], "trained": trained > 0}
         if evaluated is not None:
             result["evaluation_seconds"] = evaluated
         path.write_text(json.dumps(result))
@@ -136,7 +137,7 @@ def test_status_estimates_the_time_left_from_the_finished_trials_likest_each(
     assert status_text(tmp_path).splitlines()[-1] == (
         "left: about 2.4 core-hours for 4 of the 5 unfinished trials, by the finished trials "
         "of their rows, variants or agents (evaluation left out where none of those timed "
-        "it); 1 have no finished trial of their agent to go by"
+        "it); 1 have no finished trial like them to go by"
     )
 
 

@@ -112,3 +112,49 @@ def test_every_curriculum_file_reads_and_names_no_held_out_map(path: Path) -> No
         assert not names & VALIDATION
     if maps and maps[0].parent.is_dir():  # the shared maps, where this checkout has them
         assert all(m.is_file() for m in maps)
+
+
+class _Recorder:
+    """Stands in for the run log, the episodes CSV and the vector env: keeps what it is told."""
+
+    def __init__(self) -> None:
+        self.stages: list[int] = []
+
+    def call(self, name: str, stage: int) -> None:
+        assert name == "set_stage"
+        self.stages.append(stage)
+
+    def scalars(self, *_: object) -> None: ...
+    def episode(self, *_: object) -> None: ...
+    def row(self, *_: object) -> None: ...
+
+
+def test_the_loop_counts_the_finished_episodes_goal_and_stage_not_terminated() -> None:
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from lirl.runs.training_loop import _Episodes
+    from lirl.world.curriculum import NO_MAP, CurriculumProgress
+
+    progress = CurriculumProgress(CURRICULUM)
+    state = SimpleNamespace(curriculum=progress, episodes=0, step=0, elapsed=lambda: 0.0)
+    run = SimpleNamespace(state=state, config=SimpleNamespace(n_envs=2))
+    recorder = _Recorder()
+    episodes = _Episodes(run, recorder, recorder, recorder)  # type: ignore[arg-type]
+
+    def finish(goal: list[bool], stage: list[int]) -> None:
+        final = {
+            "coverage": np.array([0.5, 0.5]),
+            "curriculum_goal_reached": np.array(goal),
+            "curriculum_stage": np.array(stage),
+            "curriculum_map": np.array([NO_MAP] * 2),
+        }
+        episodes.add(np.zeros(2), np.array([True, True]), {"final_info": final})  # fmt: skip
+
+    finish([False, False], [0, 0])  # ended by collisions (terminated), short of the goal
+    assert progress.stage == 0
+    finish([True, True], [0, 0])  # the window of 2 at the goal: promoted
+    assert progress.stage == 1 and recorder.stages == [0, 1]
+    finish([True, True], [0, 0])  # begun on the stage before: not evidence about this one
+    assert progress.stage == 1 and not progress.recent

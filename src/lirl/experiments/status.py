@@ -1,13 +1,15 @@
 """Where an experiment folder stands: which trials finished, which are under way and how far.
 
-``lirl experiment status DIR`` reads only the folder (the manifest, each trial's
+``lirl experiment status DIR`` reads the folder (the manifest, each trial's
 ``result.json``, ``run.toml`` and checkpoints), so it answers while a run is going, after a
-kill, or on a copy such as ``results/small``, without Ray.
+kill, or on a copy such as ``results/small``, without Ray; for the agent of a trial not
+started yet, it reads the experiment files the manifest names, where they are shipped.
 """
 
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,6 +34,7 @@ class TrialStatus:
     total: int = 0
     train_seconds: float = 0.0  # a finished trial's
     eval_seconds: float | None = None  # a finished trial's (None: finished before it was timed)
+    agent: str | None = None  # what it trains (lirl for no-maer); None: a planner, or unknown
 
     def text(self) -> str:
         if self.total and self.step < self.total:
@@ -42,22 +45,38 @@ class TrialStatus:
 
 def folder_status(out: Path) -> list[TrialStatus]:
     """Every trial the folder's manifest names, in the order first asked."""
+    manifest = read_manifest(out)
+    agents = _spec_agents(manifest.experiments)
     found = []
-    for trial_id in read_manifest(out).trials:
+    for trial_id in manifest.trials:
         folder = out / "trials" / trial_id
         result = finished(folder)
         if result is not None:
             trained = (result.get("training") or {}).get("train_seconds", 0.0)
             evaluated = result.get("evaluation_seconds")
-            found.append(TrialStatus(trial_id, "finished", 0, 0, trained, evaluated))
+            agent = result.get("agent") if result.get("trained") else None
+            found.append(TrialStatus(trial_id, "finished", 0, 0, trained, evaluated, agent))
         elif (folder / "run.toml").is_file():
-            total = read_run_config(folder / "run.toml").total_steps
-            found.append(TrialStatus(trial_id, "under way", trained_to(folder / "run"), total))
+            config = read_run_config(folder / "run.toml")
+            step = trained_to(folder / "run")
+            found.append(
+                TrialStatus(trial_id, "under way", step, config.total_steps, agent=config.agent)
+            )
         elif folder.is_dir():
             found.append(TrialStatus(trial_id, "under way"))  # a planner's row
         else:
-            found.append(TrialStatus(trial_id, "not started"))
+            agent = agents.get(WORLD.sub("", ROW.sub("", trial_id)))
+            found.append(TrialStatus(trial_id, "not started", agent=agent))
     return found
+
+
+def _spec_agents(experiments: Iterable[str]) -> dict[str, str]:
+    """Each trained variant's agent, from the experiment files (none for one not shipped)."""
+    try:
+        variants = load_experiments(experiments).variants
+    except (OSError, ValueError, KeyError):
+        return {}
+    return {name: str(spec["agent"]) for name, spec in variants.items()}
 
 
 def status_text(out: Path) -> str:
@@ -77,40 +96,37 @@ def status_text(out: Path) -> str:
     lines += [f"  {t.id:<{width}}  {t.text()}" for t in under_way]
     left = [t for t in trials if t.state != "finished"]
     if left:
-        variants = load_experiments(manifest.experiments).variants
-        agents = {name: str(spec["agent"]) for name, spec in variants.items()}
-        lines.append(_time_left(trials, left, agents))
+        lines.append(_time_left(trials, left))
     return "\n".join(lines)
 
 
-def _bases(trial_id: str, agents: dict[str, str]) -> list[str]:
+def _bases(trial: TrialStatus) -> list[tuple[str, ...]]:
     """What a trial's cost can be read from, the likest first: its row (the variant on its
     world), its variant, its agent on its world (lirl's for no-maer), its agent."""
-    row = ROW.sub("", trial_id)
+    row = ROW.sub("", trial.id)
     variant = WORLD.sub("", row)
-    found = WORLD.search(row)
-    keys = [row, variant]
-    if variant in agents:
-        agent = agents[variant]
-        keys += [f"{agent} on {found.group(1) if found else ''}", agent]
-    return list(dict.fromkeys(keys))  # sac's variant is its agent: counted once
+    keys: list[tuple[str, ...]] = [("row", row), ("variant", variant)]
+    if trial.agent is not None:
+        world = WORLD.search(row)
+        keys += [("agent on", trial.agent, world.group(1) if world else ""), ("agent", trial.agent)]
+    return keys
 
 
-def _time_left(trials: list[TrialStatus], left: list[TrialStatus], agents: dict[str, str]) -> str:
+def _time_left(trials: list[TrialStatus], left: list[TrialStatus]) -> str:
     """What the unfinished trials should take on one core: the mean training seconds of the
     finished trials likest each (:func:`_bases`: a seed costs what its row's seeds cost),
     times the share of training still to do, plus those trials' mean evaluation seconds
     where any timed it. A finished trial that timed neither (a planner's, before
     evaluations were timed) is no basis; where none timed its evaluation, the estimate
     leaves evaluation out and says so."""
-    basis: dict[str, list[TrialStatus]] = {}
+    basis: dict[tuple[str, ...], list[TrialStatus]] = {}
     for t in trials:
         if t.state == "finished" and (t.train_seconds > 0 or t.eval_seconds is not None):
-            for key in _bases(t.id, agents):
+            for key in _bases(t):
                 basis.setdefault(key, []).append(t)
     seconds, guessed, untimed = 0.0, 0, False
     for t in left:
-        like = next((basis[k] for k in _bases(t.id, agents) if k in basis), None)
+        like = next((basis[k] for k in _bases(t) if k in basis), None)
         if not like:
             continue
         to_train = 1.0 - min(t.step / t.total, 1.0) if t.total else 1.0
@@ -124,5 +140,5 @@ def _time_left(trials: list[TrialStatus], left: list[TrialStatus], agents: dict[
     if untimed:
         text += " (evaluation left out where none of those timed it)"
     if guessed < len(left):
-        text += f"; {len(left) - guessed} have no finished trial of their agent to go by"
+        text += f"; {len(left) - guessed} have no finished trial like them to go by"
     return text

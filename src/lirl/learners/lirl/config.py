@@ -154,8 +154,8 @@ class LIMConfig:
     # every row of a batch is real. Needs the run's coverage world, for the warp.
     gate: bool = False
     # z_t in the state standardised across its dimensions to unit norm (ours): the raw
-    # posterior mean grows about 30× as the world model trains and outweighs φ(o_t) in the
-    # critic's first layer (docs/paper-notes.md, LIM 16). Imagination reads the same state.
+    # posterior mean grows as the world model trains and outweighs φ(o_t) in the critic's
+    # first layer (docs/paper-notes.md, LIM 16). Imagination reads the same state.
     latent_norm: bool = False
 
     def __post_init__(self) -> None:

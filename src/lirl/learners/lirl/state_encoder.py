@@ -99,8 +99,10 @@ def state_blocks(encoder: nn.Module) -> list[tuple[str, int]]:
     if not isinstance(encoder, AugmentedEncoder):
         return [("φ", int(cast(int, encoder.feature_dim)))]
     blocks = [("φ", int(cast(int, encoder.base.feature_dim)))]
-    if encoder.memory is not None:
-        blocks.append(("P m", encoder.memory.read_dim))
+    if encoder.memory is not None:  # projected, or the raw read of configs saved before P
+        blocks.append(
+            ("P m" if encoder.memory.project is not None else "m", encoder.memory.read_dim)
+        )
     model = encoder.world_model.value
     if model is not None:
         blocks += [("z", int(model.config.latent_dim)), ("u", 1)]
