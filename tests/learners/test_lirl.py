@@ -296,21 +296,29 @@ def test_the_state_holds_the_posterior_mean_and_the_world_models_uncertainty() -
     assert torch.allclose(state[:, -1], model.uncertainty(obs))
 
 
-def test_a_standardised_latent_has_unit_norm_and_the_blocks_name_the_state() -> None:
-    model = WorldModel(MAP_SPACE, 2, replace(small_lim(), latent_norm=True))
+def test_the_state_blocks_name_each_part_with_its_width() -> None:
+    model = WorldModel(MAP_SPACE, 2, small_lim())
     agent = LIRL(MAP_SPACE, 2, LirlConfig(), SMALL, world_model=model, capacity=100)
     obs = {k: torch.as_tensor(v) for k, v in obs_at(7, 3).items()}
     with torch.no_grad():
         state = agent.sac.encoder(obs)
-        mean = model.posterior(obs).mean
     blocks = state_blocks(agent.sac.encoder)
     assert [name for name, _ in blocks] == ["φ", "P m", "z", "u"]
     assert sum(width for _, width in blocks) == state.shape[1]
+    assert state_blocks(SAC(MAP_SPACE, 2, SMALL).encoder) == [("φ", 256)]
+
+
+def test_a_standardised_latent_has_unit_norm() -> None:
+    model = WorldModel(MAP_SPACE, 2, replace(small_lim(), latent_norm=True))
+    agent = LIRL(MAP_SPACE, 2, LirlConfig(maer=False), SMALL, world_model=model, capacity=100)
+    obs = {k: torch.as_tensor(v) for k, v in obs_at(7, 3).items()}
+    with torch.no_grad():
+        state = agent.sac.encoder(obs)
+        mean = model.posterior(obs).mean
     z = state[:, -1 - mean.shape[1] : -1]
     assert torch.allclose(z.norm(dim=1), torch.ones(3), atol=1e-3)
     standardised = (mean - mean.mean(1, keepdim=True)) / mean.std(1, unbiased=False, keepdim=True)
     assert torch.allclose(z * math.sqrt(mean.shape[1]), standardised, atol=1e-3)
-    assert state_blocks(SAC(MAP_SPACE, 2, SMALL).encoder) == [("φ", 256)]
 
 
 def test_maps_scaled_once_give_the_features_the_bytes_give() -> None:
