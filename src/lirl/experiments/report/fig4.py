@@ -36,8 +36,7 @@ def write_section(report: Report, part: Experiment) -> None:
         "",
     )
     fig, axes = plt.subplots(len(rows), len(X_AXES), figsize=(15, 4 * len(rows)), squeeze=False)
-    palette = plt.get_cmap("tab10")
-    colours = {v: palette(i % palette.N) for i, v in enumerate(part.variants)}
+    colours = _row_colours(rows)
     reached: dict[str, list[float | None]] = {}
     for row, variants in zip(axes, rows, strict=True):
         for variant in variants:
@@ -123,6 +122,21 @@ def _claim_sooner(
 def _first_at(values: np.ndarray, level: float) -> float | None:
     above = np.flatnonzero(values >= level)
     return float(above[0] + 1) if above.size else None
+
+
+def _row_colours(rows: list[list[str]]) -> dict[str, Any]:
+    """One colour per agent, distinct within each row, and LIRL's and SAC's the same in
+    both: each row's agents take tab20's ten strong colours in turn, then its ten pale ones."""
+    import matplotlib.pyplot as plt
+
+    palette = plt.get_cmap("tab20")
+    shades = [*range(0, 20, 2), *range(1, 20, 2)]
+    colours = {v: palette(shades[i]) for i, v in enumerate(REFERENCES)}
+    for variants in rows:
+        free = [shades[i] for i in range(len(REFERENCES), len(shades))]
+        for variant in (v for v in variants if v not in colours):
+            colours[variant] = palette(free.pop(0) if free else shades[-1])
+    return colours
 
 
 def _band(axis: Any, curves: list[Curve], xs: str, label: str, colour: Any) -> None:
