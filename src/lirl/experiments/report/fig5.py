@@ -25,14 +25,16 @@ def write_section(report: Report, part: Experiment) -> None:
     )
     report.add(
         "Mean coverage over time with the changes (solid) and without (dashed), same map "
-        "and seeds; changes at " + ", ".join(f"{t:.1f}" for t in times) + " min. Met: the "
-        "episodes still running at the first change (one that reached its goal or stalled "
-        "before it never met a change). Kept: final coverage with the changes over final "
-        "coverage without, per cent, over the episodes that met a change.",
+        "and seeds, with the mean action (left) and sampled actions (right); changes at "
+        + ", ".join(f"{t:.1f}" for t in times)
+        + " min. Met: the episodes still running at the first change (one that reached its "
+        "goal or stalled before it never met a change). Kept: final coverage with the changes "
+        "over final coverage without, per cent, over the episodes that met a change.",
         "",
     )
     first = times[0] if times else math.inf
-    fig, axis = plt.subplots(figsize=(8, 4.5))
+    fig, panels = plt.subplots(1, 2, figsize=(14, 4.5), sharey=True)
+    axes = dict(zip(("mean", "sampled"), panels, strict=True))
     report.add(
         "| agent | actions | coverage without | coverage with | met | kept | paper |",
         "|---|---|---|---|---|---|---|",
@@ -63,20 +65,21 @@ def write_section(report: Report, part: Experiment) -> None:
             )
             if met:
                 kept[agent, key] = share
-            if key == "sampled":
-                continue
-            (line,) = axis.plot(*_mean_curve(changed), label=agent)
-            axis.plot(*_mean_curve(plain), color=line.get_color(), ls="--", lw=0.8)
+            for mode in ("mean", "sampled") if key == "planner" else (key,):
+                (line,) = axes[mode].plot(*_mean_curve(changed), label=agent)
+                axes[mode].plot(*_mean_curve(plain), color=line.get_color(), ls="--", lw=0.8)
     report.add("")
-    if not axis.lines:
+    if not any(axis.lines for axis in panels):
         plt.close(fig)
         report.add("No finished trial with the changes yet: no curve to draw.", "")
     else:
-        for t in times:
-            axis.axvline(t, color="grey", lw=0.8)
-        axis.set_xlabel("minutes")
-        axis.set_ylabel("coverage %")
-        axis.legend(fontsize=8)
+        for mode, axis in axes.items():
+            for t in times:
+                axis.axvline(t, color="grey", lw=0.8)
+            axis.set_title(f"learned agents: {MODES[mode]}; planners as they run", fontsize=10)
+            axis.set_xlabel("minutes")
+            axis.legend(fontsize=8)
+        panels[0].set_ylabel("coverage %")
         report.figure(fig, "fig5_changes", "coverage before and after the changes")
     for claim in part.claims:
         _claim_kept(report, claim, world, kept, first)
