@@ -202,3 +202,18 @@ def test_a_collision_that_ends_the_episode_has_not_reached_the_goal(tmp_path: Pa
     near = CurriculumEnv(base, CurriculumConfig((Stage("near", goal_coverage=0.02, **files),)))
     terminated, info = _drive_ahead(near, seed=0)
     assert terminated and info["curriculum_goal_reached"]
+
+
+def test_in_turn_draws_every_map_of_a_stage_once_in_as_many_episodes(tmp_path: Path) -> None:
+    maps = []
+    for i in range(3):
+        _room_file(tmp_path / f"room{i}.npy")
+        maps.append(str(tmp_path / f"room{i}.npy"))
+    base = EnvConfig.from_map_file(tmp_path / "room0.npy", 0.05)
+    stage = Stage("files", maps=tuple(maps), meters_per_pixel=0.05)
+    env = CurriculumEnv(base, CurriculumConfig((stage,), draw="in_turn"))
+    drawn = [env.reset(seed=None if i else 0)[1]["curriculum_map"] for i in range(7)]
+    assert sorted(drawn[:3]) == [0, 1, 2] and drawn[3:6] == drawn[:3] and drawn[6] == drawn[0]
+    assert drawn[1] == (drawn[0] + 1) % 3
+    with pytest.raises(ValueError, match="curriculum.draw must be one of"):
+        CurriculumConfig((stage,), draw="in-turn")

@@ -94,16 +94,21 @@ class Stage:
 
 Promotion = Literal["rate", "every_map"]
 PROMOTION_RULES: tuple[Promotion, ...] = get_args(Promotion)
+Draw = Literal["random", "in_turn"]
+DRAWS: tuple[Draw, ...] = get_args(Draw)
 
 
 @dataclass(frozen=True)
 class CurriculumConfig:
-    """The stages in order and the promotion rule; saved with the run."""
+    """The stages in order, the promotion rule and how a stage of map files picks each
+    episode's map (``draw``: at random, or ``"in_turn"``, rl-cpp's: one after another from
+    a random first, per env); saved with the run."""
 
     stages: tuple[Stage, ...]
     window: int = 20
     promote_at: float = 0.8
     promote: Promotion = "rate"
+    draw: Draw = "random"
 
     def __post_init__(self) -> None:
         if not self.stages:
@@ -116,13 +121,15 @@ class CurriculumConfig:
             raise ValueError(
                 f"curriculum.promote must be one of {list(PROMOTION_RULES)}, got {self.promote!r}"
             )
+        if self.draw not in DRAWS:
+            raise ValueError(f"curriculum.draw must be one of {list(DRAWS)}, got {self.draw!r}")
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> CurriculumConfig:
-        unknown = set(data) - {"stages", "window", "promote_at", "promote"}
+        unknown = set(data) - {"stages", "window", "promote_at", "promote", "draw"}
         if unknown:
             raise ValueError(f"curriculum: unknown keys {sorted(unknown)}")
         stages = []
@@ -255,6 +262,7 @@ class CurriculumEnv(gym.Env[Observation, NDArray[np.float32]]):
         self.stage = 0
         self._episode_stage = 0
         self._episode_map = NO_MAP
+        self._next_map: dict[int, int] = {}  # per stage, with draw = "in_turn"
         self.set_stage(stage)
 
     def set_stage(self, stage: int) -> None:
@@ -322,13 +330,25 @@ class CurriculumEnv(gym.Env[Observation, NDArray[np.float32]]):
                 episode=self._capped(episode, stage, truth),
             )
             return CoverageEnv(config, render_mode=self.render_mode, ground_truth=truth)
-        index = int(self.np_random.integers(len(stage.maps))) if stage.maps else 0
+        index = self._map_index(stage) if stage.maps else 0
         if stage.maps:
             self._episode_map = index
         key = (self.stage, index)
         if key not in self._fixed:
             self._fixed[key] = self._fixed_env(stage, index, episode)
         return self._fixed[key]
+
+    def _map_index(self, stage: Stage) -> int:
+        """This episode's map of the current stage's files, as ``curriculum.draw`` says; the
+        turn is not checkpointed (a resumed env starts its turn afresh)."""
+        count = len(stage.maps)
+        if self.curriculum.draw == "random":
+            return int(self.np_random.integers(count))
+        if self.stage not in self._next_map:
+            self._next_map[self.stage] = int(self.np_random.integers(count))
+        index = self._next_map[self.stage]
+        self._next_map[self.stage] = (index + 1) % count
+        return index
 
     def _fixed_env(self, stage: Stage, index: int, episode: EpisodeConfig) -> CoverageEnv:
         if stage.scenario is not None:
