@@ -70,7 +70,8 @@ def test_smoke_suite_is_killed_resumed_and_reported(tmp_path: Path) -> None:
     assert all(after[k] == v for k, v in before.items())  # finished trials were not redone
     assert main(["experiment", "report", str(out), "--html"]) == 0
     text = (out / "report.md").read_text()
-    for heading in ("## Table 2", "## Fig. 4", "## Fig. 5", "## Table 3", "## How the evaluation"):
+    headings = ("## Verdicts at a glance", "## Table 2", "## Fig. 4", "## Fig. 5", "## Table 3")
+    for heading in (*headings, "## How the evaluation"):
         assert heading in text
     agents = (
         "lirl",
@@ -87,6 +88,8 @@ def test_smoke_suite_is_killed_resumed_and_reported(tmp_path: Path) -> None:
     for agent in agents:
         assert f"| {agent} |" in text
     assert text.count("**Claim:") == 19  # Table 2's 3, Fig. 4's 10, Fig. 5's 1, Table 3's 5
+    glance = text.split("## Verdicts at a glance")[1].split("## Table 2")[0]
+    assert glance.count("\n| Table 2 |") == 3 and glance.count("\n| Fig. 4 |") == 10
     assert "data:image/png;base64," in (out / "report.html").read_text()
     manifest = json.loads((out / "experiment.json").read_text())
     assert len(manifest["runs"]) == 2

@@ -57,6 +57,14 @@ def test_an_equal_steps_claim_holds_only_where_both_action_modes_are_apart(tmp_p
     assert "Does not hold at this scale" in _verdict(_experiment(tmp_path / "rev", reversed_))
 
 
+def test_each_verdict_is_kept_for_the_summary_with_its_part(tmp_path: Path) -> None:
+    trials = _experiment(tmp_path, {("a", "mean"): [80, 82], ("a", "sampled"): [90, 91]})
+    report = Report(trials, tmp_path / "figures")
+    report.section = "Fig. 4"
+    claim_evaluated(report, CLAIM, "warehouse")
+    assert report.verdicts == [("Fig. 4", "A covers more than B", "Inconclusive")]
+
+
 def test_an_equal_steps_claim_without_the_other_agents_trials_is_inconclusive(
     tmp_path: Path,
 ) -> None:

@@ -43,10 +43,13 @@ def write_report(out: Path, html: bool = False) -> list[Path]:
         "the tables' last column counts each.",
         "",
     )
+    summary_at = len(report.lines)
     for part in experiment.parts or (experiment,):
         section = SECTIONS.get(part.name)
         if section is not None:
+            report.section = part.title.split(":")[0]
             section(report, part)
+    report.lines[summary_at:summary_at] = _verdicts_at_a_glance(report)
     motion.write_section(report, experiment)
     _wall_clock(report)
     _footer(report)
@@ -55,6 +58,15 @@ def write_report(out: Path, html: bool = False) -> list[Path]:
     if html:
         written.append(write_html(report, out / "report.html"))
     return written
+
+
+def _verdicts_at_a_glance(report: Report) -> list[str]:
+    """Every claim's verdict in one table, before the sections that give the numbers."""
+    if not report.verdicts:
+        return []
+    lines = ["## Verdicts at a glance", "", "| part | claim | at this scale |", "|---|---|---|"]
+    lines += [f"| {part} | {claim} | {word} |" for part, claim, word in report.verdicts]
+    return [*lines, ""]
 
 
 def _wall_clock(report: Report) -> None:

@@ -13,11 +13,15 @@ from lirl.experiments.report.pooled import METRICS, MODES, Stat, change, compare
 def verdict(report: Report, claim: dict[str, Any], outcome: str, reason: str) -> None:
     """The claim's verdict and the numbers behind it; where it does not hold, the spec's
     ``caveat`` (why it might not, in words: what bears on it is measured elsewhere)."""
-    word = {"holds": "Holds", "fails": "Does not hold", "inconclusive": "Inconclusive"}[outcome]
+    word = VERDICTS[outcome]
     text = f"**Claim: {claim['text']}.** {word} at this scale: {reason}"
     if outcome != "holds" and "caveat" in claim:
         text += f" Why it might not (a reading, not a test): {claim['caveat']}"
     report.add(text, "")
+    report.verdicts.append((report.section, claim["text"], word))
+
+
+VERDICTS = {"holds": "Holds", "fails": "Does not hold", "inconclusive": "Inconclusive"}
 
 
 def combine(outcomes: list[str]) -> str:

@@ -22,6 +22,8 @@ class Report:
         self.figures = figures
         self.lines: list[str] = []
         self.images: list[Path] = []
+        self.section = ""  # the part of the paper being written ("Table 2")
+        self.verdicts: list[tuple[str, str, str]] = []  # (section, claim, verdict), in order
 
     def add(self, *lines: str) -> None:
         self.lines.extend(lines)
