@@ -65,7 +65,7 @@ def folder_status(out: Path) -> list[TrialStatus]:
         elif folder.is_dir():
             found.append(TrialStatus(trial_id, "under way"))  # a planner's row
         else:
-            agent = agents.get(WORLD.sub("", ROW.sub("", trial_id)))
+            agent = agents.get(_row_and_variant(trial_id)[1])
             found.append(TrialStatus(trial_id, "not started", agent=agent))
     return found
 
@@ -100,11 +100,16 @@ def status_text(out: Path) -> str:
     return "\n".join(lines)
 
 
+def _row_and_variant(trial_id: str) -> tuple[str, str]:
+    """A trial id less its seed (its row), and that less its world (its variant)."""
+    row = ROW.sub("", trial_id)
+    return row, WORLD.sub("", row)
+
+
 def _bases(trial: TrialStatus) -> list[tuple[str, ...]]:
     """What a trial's cost can be read from, the likest first: its row (the variant on its
     world), its variant, its agent on its world (lirl's for no-maer), its agent."""
-    row = ROW.sub("", trial.id)
-    variant = WORLD.sub("", row)
+    row, variant = _row_and_variant(trial.id)
     keys: list[tuple[str, ...]] = [("row", row), ("variant", variant)]
     if trial.agent is not None:
         world = WORLD.search(row)

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from lirl.evaluation.report import save_figure
-from lirl.experiments.report.pooled import ENDS, METRICS, MODES, Trials, stat
+from lirl.experiments.report.pooled import ENDS, METRICS, MODES, Trials, agent_modes, stat
 from lirl.experiments.spec import WORLD_NAMES, Experiment
 
 
@@ -46,23 +46,22 @@ def metric_rows(report: Report, part: Experiment, worlds: Iterable[str]) -> None
         "|" + "---|" * (4 + len(METRICS)),
     )
     for world in worlds:
-        for agent in [*part.variants, *part.planners]:
-            for key in ("mean", "sampled") if agent in part.variants else ("planner",):
-                episodes = report.trials.pooled(agent, world, key)
-                if not episodes:
-                    continue
-                cells = []
-                for metric in METRICS:
-                    digits = 2 if metric in ("path_efficiency", "collisions_per_min") else 1
-                    cell = stat(episodes, metric).text(digits)
-                    paper = part.paper.get(world, {}).get(agent, {}).get(metric)
-                    cells.append(
-                        cell + (f" [{paper}]" if paper is not None and key != "sampled" else "")
-                    )
-                cells.append(ends_text(episodes))
-                report.add(
-                    f"| {WORLD_NAMES[world]} | {agent} | {MODES[key]} | " + " | ".join(cells) + " |"
+        for agent, key in agent_modes(part):
+            episodes = report.trials.pooled(agent, world, key)
+            if not episodes:
+                continue
+            cells = []
+            for metric in METRICS:
+                digits = 2 if metric in ("path_efficiency", "collisions_per_min") else 1
+                cell = stat(episodes, metric).text(digits)
+                paper = part.paper.get(world, {}).get(agent, {}).get(metric)
+                cells.append(
+                    cell + (f" [{paper}]" if paper is not None and key != "sampled" else "")
                 )
+            cells.append(ends_text(episodes))
+            report.add(
+                f"| {WORLD_NAMES[world]} | {agent} | {MODES[key]} | " + " | ".join(cells) + " |"
+            )
     report.add("")
 
 

@@ -10,7 +10,7 @@ import numpy as np
 
 from lirl.experiments.report.claims import combine, settled, verdict
 from lirl.experiments.report.document import Report
-from lirl.experiments.report.pooled import MODES, Stat, compare, stat
+from lirl.experiments.report.pooled import MODES, Stat, agent_modes, compare, stat
 from lirl.experiments.spec import WORLD_NAMES, Experiment
 
 
@@ -40,34 +40,31 @@ def write_section(report: Report, part: Experiment) -> None:
         "|---|---|---|---|---|---|---|",
     )
     kept: dict[tuple[str, str], Stat] = {}  # (agent, action mode): over the episodes met
-    for agent in [*part.variants, *part.planners]:
-        for key in ("mean", "sampled") if agent in part.variants else ("planner",):
-            plain = trials.pooled(agent, world, key)
-            changed = trials.pooled(agent, world, f"{key}_changed")
-            if not plain or not changed:
-                continue
-            # An episode without its length (written before it was recorded) counts as met.
-            met = [
-                (p, c)
-                for p, c in zip(plain, changed, strict=True)
-                if c.get("sim_time_min", math.inf) >= first
-            ]
-            share = Stat.of(
-                100.0 * c["coverage"] / p["coverage"] if p["coverage"] else math.nan for p, c in met
-            )
-            paper = (
-                part.paper.get(world, {}).get(agent, {}).get("kept", "") if key != "sampled" else ""
-            )
-            report.add(
-                f"| {agent} | {MODES[key]} | {stat(plain, 'coverage').text()} | "
-                f"{stat(changed, 'coverage').text()} | {len(met)} of {len(changed)} | "
-                f"{share.text() if met else 'n/a'} | {paper} |"
-            )
-            if met:
-                kept[agent, key] = share
-            for mode in ("mean", "sampled") if key == "planner" else (key,):
-                (line,) = axes[mode].plot(*_mean_curve(changed), label=agent)
-                axes[mode].plot(*_mean_curve(plain), color=line.get_color(), ls="--", lw=0.8)
+    for agent, key in agent_modes(part):
+        plain = trials.pooled(agent, world, key)
+        changed = trials.pooled(agent, world, f"{key}_changed")
+        if not plain or not changed:
+            continue
+        # An episode without its length (written before it was recorded) counts as met.
+        met = [
+            (p, c)
+            for p, c in zip(plain, changed, strict=True)
+            if c.get("sim_time_min", math.inf) >= first
+        ]
+        share = Stat.of(
+            100.0 * c["coverage"] / p["coverage"] if p["coverage"] else math.nan for p, c in met
+        )
+        paper = part.paper.get(world, {}).get(agent, {}).get("kept", "") if key != "sampled" else ""
+        report.add(
+            f"| {agent} | {MODES[key]} | {stat(plain, 'coverage').text()} | "
+            f"{stat(changed, 'coverage').text()} | {len(met)} of {len(changed)} | "
+            f"{share.text() if met else 'n/a'} | {paper} |"
+        )
+        if met:
+            kept[agent, key] = share
+        for mode in ("mean", "sampled") if key == "planner" else (key,):
+            (line,) = axes[mode].plot(*_mean_curve(changed), label=agent)
+            axes[mode].plot(*_mean_curve(plain), color=line.get_color(), ls="--", lw=0.8)
     report.add("")
     if not any(axis.lines for axis in panels):
         plt.close(fig)

@@ -12,7 +12,7 @@ import statistics
 from typing import Any
 
 from lirl.experiments.report.document import Report, ends_text
-from lirl.experiments.report.pooled import MODES
+from lirl.experiments.report.pooled import MODES, agent_modes
 from lirl.experiments.spec import WORLD_NAMES, Experiment
 
 RECORDED = ("path_length_m", "sim_time_min", "total_turning_rad", "overlap_pct")
@@ -34,16 +34,14 @@ def write_section(report: Report, experiment: Experiment) -> None:
     )
     rows = []
     for world in experiment.worlds:
-        for agent in [*experiment.variants, *experiment.planners]:
-            trained = agent in experiment.variants
-            for key in ("mean", "sampled") if trained else ("planner",):
-                episodes = [
-                    e
-                    for e in report.trials.pooled(agent, world, key)
-                    if all(k in e for k in RECORDED)  # older evaluation files lack them
-                ]
-                if episodes:
-                    rows.append(_row(WORLD_NAMES[world], agent, key, episodes))
+        for agent, key in agent_modes(experiment):
+            episodes = [
+                e
+                for e in report.trials.pooled(agent, world, key)
+                if all(k in e for k in RECORDED)  # older evaluation files lack them
+            ]
+            if episodes:
+                rows.append(_row(WORLD_NAMES[world], agent, key, episodes))
     if not rows:
         report.add("No evaluation episode records its motion yet.", "")
         return

@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from lirl.evaluation.metrics import summarize
 from lirl.experiments.manifest import read_manifest
+from lirl.experiments.spec import Experiment
 from lirl.experiments.trial import RESULT
 
 METRICS = {  # name → (label, better)
@@ -28,9 +29,16 @@ METRICS = {  # name → (label, better)
 }
 
 MODES = {"mean": "mean action", "sampled": "sampled actions", "planner": "planner"}
-
 ENDS = {"goal": "goal", "collision": "collision", "time_limit": "time cap",
         "stalled": "stalled", "done": "done", "max_steps": "step cap"}  # fmt: skip
+
+
+def agent_modes(part: Experiment) -> Iterator[tuple[str, str]]:
+    """Every agent of ``part`` with each evaluation it has, in the report's order: a learned
+    agent's mean and sampled actions, a planner's one run."""
+    for agent in [*part.variants, *part.planners]:
+        for key in ("mean", "sampled") if agent in part.variants else ("planner",):
+            yield agent, key
 
 
 @dataclass(frozen=True)
