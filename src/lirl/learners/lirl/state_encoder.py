@@ -61,11 +61,7 @@ class AugmentedEncoder(nn.Module):
         self.base = base
         self.memory = memory
         self.world_model = Shared(world_model)
-        self.feature_dim = int(cast(int, base.feature_dim))
-        if memory is not None:
-            self.feature_dim += memory.read_dim
-        if world_model is not None:
-            self.feature_dim += int(world_model.config.latent_dim) + 1
+        self.feature_dim = sum(width for _, width in state_blocks(self))
 
     def forward(self, obs: Observation) -> torch.Tensor:
         model = self.world_model.value
@@ -95,7 +91,8 @@ def _latent(mean: torch.Tensor, model: WorldModel) -> torch.Tensor:
 
 def state_blocks(encoder: nn.Module) -> list[tuple[str, int]]:
     """The parts of ``encoder``'s output in order, each with its width: what a probe of the
-    critic's input (benchmarks/state_input_scale.py) splits the state into."""
+    critic's input (benchmarks/state_input_scale.py) splits the state into; their sum is
+    its ``feature_dim``."""
     if not isinstance(encoder, AugmentedEncoder):
         return [("φ", int(cast(int, encoder.feature_dim)))]
     blocks = [("φ", int(cast(int, encoder.base.feature_dim)))]
